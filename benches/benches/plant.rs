@@ -1,0 +1,56 @@
+//! The Rapier plant: one physics step (1 ms) of the 18-DOF Husky standing on a 45° slope under the
+//! low-level leg controller, and the controller alone. Target: a step ≤ 50 µs (≥ 20× real time).
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3;
+use sim::leg_control::static_grf;
+use sim::{LegController, LegControllerConfig, Plant, PlantConfig, PlantInput, PlanReference};
+use std::hint::black_box;
+
+fn standing(slope_deg: f64, solver_iterations: usize) -> (Plant, LegController) {
+    let cfg = PlantConfig { slope_deg, solver_iterations, ..Default::default() };
+    let plant = Plant::new(cfg).expect("valid plant config");
+    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).expect("valid gains");
+    (plant, ctrl)
+}
+
+/// Reference that holds the standing posture: static GRF with thrust pushing into the slope so
+/// that the 45° stance stays inside the friction cone.
+fn reference(plant: &Plant) -> PlanReference {
+    let m = plant.measurement();
+    let feet = m.feet.map(|f| f.contact_point);
+    let g = plant.gravity_s();
+    let thrust = Vector3::new(-g.x * plant.total_mass(), 0.0, 0.0);
+    let grf = static_grf(plant.total_mass(), &plant.com(), &feet, [true; 4], &g, &thrust);
+    let mut r = PlanReference::stand(&Vector3::new(0.0, 0.0, 0.30), &grf);
+    r.thrust = thrust;
+    r
+}
+
+fn bench(c: &mut Criterion) {
+    for (name, slope, iters) in [
+        ("plant/step (flat, 1 solver iteration)", 0.0, 1),
+        ("plant/step (45°, 1 solver iteration)", 45.0, 1),
+        ("plant/step (45°, 4 solver iterations)", 45.0, 4),
+    ] {
+        let (mut plant, ctrl) = standing(slope, iters);
+        let r = reference(&plant);
+        let mut u = PlantInput::default();
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                ctrl.compute(plant.measurement(), &plant.gravity_s(), &r, &mut u).expect("finite reference");
+                plant.step(black_box(&u)).expect("finite input")
+            })
+        });
+    }
+    let (plant, ctrl) = standing(45.0, 1);
+    let r = reference(&plant);
+    let mut u = PlantInput::default();
+    c.bench_function("leg_control/compute (4 legs)", |b| {
+        b.iter(|| ctrl.compute(black_box(plant.measurement()), &plant.gravity_s(), black_box(&r), &mut u))
+    });
+    let mut x = hrom::State::zeros();
+    c.bench_function("plant/hrom_state (projection)", |b| b.iter(|| plant.hrom_state(black_box(&mut x))));
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,222 @@
+//! `wair-cli model eval`: one JSON object in, one JSON object out — a way to cross-check HROM from
+//! any language.
+use crate::InputError;
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use hrom::ground::ground_forces;
+use hrom::kinematics::{foot_position, foot_velocity};
+use hrom::{Dfdu, Dfdx, Input, Model, Params, State, NU, NX};
+use serde::Deserialize;
+use std::io::Read;
+use std::path::PathBuf;
+
+/// Subcommands of `wair-cli model`.
+#[derive(Subcommand, Debug)]
+pub enum ModelCommand {
+    /// Read `{"slope_deg": θ, "x": [42], "u": [27], "params": {...}?}` and print
+    /// `{"xdot": [42], "feet": [[x,y,z]×4], "feet_vel": [[x,y,z]×4], "ground_u_g": [12]}`.
+    Eval(EvalArgs),
+}
+
+/// Arguments of `wair-cli model eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Read the JSON object from this file instead of stdin.
+    #[arg(long)]
+    input: Option<PathBuf>,
+    /// Also print the analytic Jacobians `dfdx` (42 rows of 42) and `dfdu` (42 rows of 27).
+    #[arg(long)]
+    jacobians: bool,
+}
+
+/// The JSON request.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct Request {
+    /// Slope angle θ (deg), 0–180.
+    slope_deg: f64,
+    /// State, 42 entries (hrom layout).
+    x: Vec<f64>,
+    /// Input, 27 entries (hrom layout).
+    u: Vec<f64>,
+    /// Optional overrides of the default parameters.
+    #[serde(default)]
+    params: ParamsOverride,
+}
+
+/// Optional overrides of [`Params`]; every field keeps its unit from `hrom::Params`.
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct ParamsOverride {
+    /// `"husky"` (default, 6.32 kg) or `"hardware"` (7.6 kg).
+    preset: Option<String>,
+    mass: Option<f64>,
+    inertia: Option<[f64; 3]>,
+    hip_offset: Option<[[f64; 3]; 4]>,
+    gravity: Option<f64>,
+    thrust_max: Option<f64>,
+    ground: Option<GroundOverride>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct GroundOverride {
+    k1: Option<f64>,
+    k2: Option<f64>,
+    mu_s: Option<f64>,
+    mu_c: Option<f64>,
+    mu_v: Option<f64>,
+    v_s: Option<f64>,
+    v_eps: Option<f64>,
+}
+
+impl ParamsOverride {
+    fn apply(&self) -> Result<Params, InputError> {
+        let mut p = match self.preset.as_deref() {
+            None | Some("husky") => Params::husky(),
+            Some("hardware") => Params::husky_hardware(),
+            Some(other) => {
+                return Err(InputError(format!("params.preset: unknown preset {other:?} (husky, hardware)")))
+            }
+        };
+        let set = |dst: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *dst = v;
+            }
+        };
+        set(&mut p.mass, self.mass);
+        if let Some(i) = self.inertia {
+            p.inertia = i.into();
+        }
+        if let Some(h) = self.hip_offset {
+            p.hip_offset = h.map(Into::into);
+        }
+        set(&mut p.gravity, self.gravity);
+        set(&mut p.thrust_max, self.thrust_max);
+        if let Some(g) = &self.ground {
+            set(&mut p.ground.k1, g.k1);
+            set(&mut p.ground.k2, g.k2);
+            set(&mut p.ground.mu_s, g.mu_s);
+            set(&mut p.ground.mu_c, g.mu_c);
+            set(&mut p.ground.mu_v, g.mu_v);
+            set(&mut p.ground.v_s, g.v_s);
+            set(&mut p.ground.v_eps, g.v_eps);
+        }
+        p.validate().map_err(|e| InputError(format!("params: {e}")))?;
+        Ok(p)
+    }
+}
+
+/// Evaluates one request; the JSON answer as a `serde_json::Value`.
+fn eval(text: &str, with_jacobians: bool) -> Result<serde_json::Value, InputError> {
+    let req: Request = serde_json::from_str(text).map_err(|e| InputError(format!("invalid request JSON: {e}")))?;
+    if req.x.len() != NX {
+        return Err(InputError(format!("x: expected {NX} numbers, got {}", req.x.len())));
+    }
+    if req.u.len() != NU {
+        return Err(InputError(format!("u: expected {NU} numbers, got {}", req.u.len())));
+    }
+    if let Some(i) = req.x.iter().position(|v| !v.is_finite()) {
+        return Err(InputError(format!("x[{i}] is not finite")));
+    }
+    if let Some(i) = req.u.iter().position(|v| !v.is_finite()) {
+        return Err(InputError(format!("u[{i}] is not finite")));
+    }
+    if !req.slope_deg.is_finite() || !(0.0..=180.0).contains(&req.slope_deg) {
+        return Err(InputError(format!("slope_deg = {} is outside [0, 180]", req.slope_deg)));
+    }
+    let params = req.params.apply()?;
+    let model = Model::new(params, req.slope_deg.to_radians()).map_err(|e| InputError(format!("model: {e}")))?;
+    let x = State::from_column_slice(&req.x);
+    let u = Input::from_column_slice(&req.u);
+    let mut xdot = State::zeros();
+    model.f(&x, &u, &mut xdot);
+    let feet: Vec<[f64; 3]> = (0..4).map(|i| foot_position(&params, &x, i).into()).collect();
+    let feet_vel: Vec<[f64; 3]> = (0..4).map(|i| foot_velocity(&params, &x, i).into()).collect();
+    let ground: Vec<f64> = ground_forces(&params, &x).iter().flat_map(|f| [f.x, f.y, f.z]).collect();
+    let mut out = serde_json::json!({
+        "xdot": xdot.as_slice(),
+        "feet": feet,
+        "feet_vel": feet_vel,
+        "ground_u_g": ground,
+    });
+    if with_jacobians {
+        let mut a = Box::new(Dfdx::zeros());
+        let mut b = Box::new(Dfdu::zeros());
+        model.jacobians(&x, &u, &mut a, &mut b);
+        let rows = |m: &dyn Fn(usize, usize) -> f64, cols: usize| -> Vec<Vec<f64>> {
+            (0..NX).map(|i| (0..cols).map(|j| m(i, j)).collect()).collect()
+        };
+        out["dfdx"] = serde_json::json!(rows(&|i, j| a[(i, j)], NX));
+        out["dfdu"] = serde_json::json!(rows(&|i, j| b[(i, j)], NU));
+    }
+    Ok(out)
+}
+
+/// Runs `wair-cli model …`.
+pub fn run(cmd: ModelCommand) -> Result<()> {
+    match cmd {
+        ModelCommand::Eval(args) => {
+            let text = match &args.input {
+                Some(path) => std::fs::read_to_string(path)
+                    .map_err(|e| InputError(format!("--input {}: {e}", path.display())))?,
+                None => {
+                    let mut s = String::new();
+                    std::io::stdin().read_to_string(&mut s).context("reading stdin")?;
+                    s
+                }
+            };
+            let out = eval(&text, args.jacobians)?;
+            println!("{out}");
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(x_len: usize, extra: &str) -> String {
+        let mut x = vec![0.0; x_len];
+        for (i, v) in x.iter_mut().enumerate().take(12) {
+            *v = if i % 3 == 2 { 0.3 } else { 0.0 };
+        }
+        if x_len == NX {
+            for i in [24, 28, 32] {
+                x[i] = 1.0;
+            }
+            x[35] = 0.2585;
+        }
+        format!(r#"{{"slope_deg": 45, "x": {x:?}, "u": {:?}{extra}}}"#, vec![0.0; NU])
+    }
+
+    #[test]
+    fn evaluates_a_standing_state() {
+        let out = eval(&request(NX, ""), true).unwrap();
+        let xdot = out["xdot"].as_array().unwrap();
+        assert_eq!(xdot.len(), NX);
+        // No forces: the COM accelerates with gravity in S, g_S(45°) = 9.81 (−sin, 0, −cos).
+        let g = 9.81 * 45f64.to_radians().sin();
+        assert!((xdot[39].as_f64().unwrap() + g).abs() < 1e-12);
+        assert_eq!(out["feet"].as_array().unwrap().len(), 4);
+        assert_eq!(out["ground_u_g"].as_array().unwrap().len(), 12);
+        assert_eq!(out["dfdx"].as_array().unwrap().len(), NX);
+    }
+
+    #[test]
+    fn bad_requests_name_the_problem() {
+        let e = eval(&request(41, ""), false).unwrap_err().0;
+        assert!(e.contains("x: expected 42"), "{e}");
+        let e = eval(&request(NX, r#", "bogus": 1"#), false).unwrap_err().0;
+        assert!(e.contains("bogus"), "{e}");
+        let e = eval(&request(NX, r#", "params": {"mass": -1}"#), false).unwrap_err().0;
+        assert!(e.contains("mass"), "{e}");
+        let e = eval(&request(NX, r#", "params": {"ground": {"k9": 1}}"#), false).unwrap_err().0;
+        assert!(e.contains("k9"), "{e}");
+        let e = eval(&request(NX, "").replace("\"slope_deg\": 45", "\"slope_deg\": 200"), false).unwrap_err().0;
+        assert!(e.contains("slope_deg"), "{e}");
+        let e = eval(&request(NX, "").replacen("[0.0,", "[NaN,", 1), false).unwrap_err().0;
+        assert!(e.contains("invalid request JSON"), "{e}");
+    }
+}

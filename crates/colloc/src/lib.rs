@@ -1,0 +1,44 @@
+//! # colloc — Hermite–Simpson collocation of HROM solved by sequential convex programming
+//!
+//! Owns the trajectory optimisation of the paper's §IV: the transcription of HROM on knots
+//! (cubic Hermite state, linear input, midpoint defects of Eq. 13–14), the constraints (friction
+//! cones, thrust cone, joint boxes, stance/swing feet), the gait schedule, the SCvx loop with
+//! Clarabel as the convex solver, an open-loop [`Planner`] and a receding-horizon [`Mpc`].
+//! It must not simulate a plant or own a model: dynamics and Jacobians come from `hrom`.
+//!
+//! ## Symbols (code → paper)
+//! | code | paper | meaning |
+//! |---|---|---|
+//! | `x_k`, `u_k` ([`Plan::x`], [`Plan::u`]) | Eq. 9–10 | knot states and inputs |
+//! | `f_k` ([`Plan::xdot`]) | Eq. 13 | `f_ROM(x_k, u_k)`, Hermite slopes |
+//! | [`transcription::midpoint`] | Eq. 13 | `x_c = (x_k + x_k+1)/2 + h (f_k − f_k+1)/8`, `u_c` |
+//! | [`transcription::defect`] | Eq. 14 | `x_k+1 − x_k − h (f_k + 4 f_c + f_k+1)/6` (≡ `f_c − ẋ_c` · 2h/3) |
+//! | [`Weights`] | Eq. 11 | diagonal `Q`, `R`, integrated over time |
+//! | `μ_plan` ([`ProblemSettings::mu`]) | §IV | friction cone `‖u_g,xy‖ ≤ μ u_g,z` |
+//!
+//! Rotation: tangent-space decision variables `R = R̄ exp([δθ]×)` and 3-dimensional projected
+//! rotational defects, see [`transcription`].
+//!
+//! ## Panics
+//! Index arguments out of range (a leg ≥ 4) panic; numerical trouble never does — it ends in
+//! an [`ScpStatus`].
+#![allow(clippy::needless_range_loop)]
+
+pub mod error;
+pub mod gait;
+pub mod mpc;
+pub mod plan;
+pub mod planner;
+pub(crate) mod problem;
+pub(crate) mod qp;
+pub(crate) mod scp;
+pub mod settings;
+pub mod transcription;
+
+pub use error::CollocError;
+pub use gait::GaitSchedule;
+pub use mpc::Mpc;
+pub use plan::{Plan, PlanReport, PlanSample, ScpStatus};
+pub use planner::Planner;
+pub use problem::Merit;
+pub use settings::{MpcSettings, ProblemSettings, Reference, ScpSettings, Weights};

@@ -1,0 +1,118 @@
+//! Receding-horizon control: the transcription re-solved each tick from the state estimate,
+//! warm-started from the previous plan shifted in time, with a bounded number of SCP iterations.
+
+use crate::error::CollocError;
+use crate::plan::{Plan, PlanSample};
+use crate::problem::Problem;
+use crate::settings::MpcSettings;
+use hrom::kinematics::leg_ik;
+use hrom::layout;
+use hrom::{Model, State, N_LEGS};
+use std::time::Instant;
+
+/// Receding-horizon planner for the closed loop.
+///
+/// `new` allocates everything (transcription buffers, QP pattern, two plans); the Clarabel
+/// solver is built on the first tick and then only updated in place. A tick allocates nothing
+/// in this crate (see the allocation test for Clarabel's share).
+pub struct Mpc {
+    problem: Problem,
+    plan: Plan,
+    prev: Plan,
+    has_prev: bool,
+    settings: MpcSettings,
+    ticks: u64,
+    radius: f64,
+}
+
+impl Mpc {
+    /// Validates the settings and builds the workspace.
+    pub fn new(model: Model, settings: MpcSettings) -> Result<Self, CollocError> {
+        settings.validate()?;
+        let problem = Problem::new(model, settings.problem, settings.scp)?;
+        let n = problem.n;
+        Ok(Self {
+            problem,
+            plan: Plan::with_knots(n),
+            prev: Plan::with_knots(n),
+            has_prev: false,
+            radius: settings.scp.trust_init,
+            settings,
+            ticks: 0,
+        })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &MpcSettings {
+        &self.settings
+    }
+
+    /// Forgets the previous plan (the next tick cold-starts).
+    pub fn reset(&mut self) {
+        self.has_prev = false;
+    }
+
+    /// Number of ticks run.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// One MPC tick at time `t` (s) from the estimate `x_est`: warm start, at most
+    /// `settings.scp.max_iterations` SCP iterations, returns the new plan (also kept in
+    /// [`Self::plan`]). Errors only for non-finite input; solver trouble is a status.
+    pub fn tick(&mut self, t: f64, x_est: &State) -> Result<&Plan, CollocError> {
+        let start = Instant::now();
+        let p = &mut self.problem;
+        p.set_horizon(t, x_est)?;
+        if self.has_prev {
+            std::mem::swap(&mut self.plan, &mut self.prev);
+            let mut s = PlanSample::default();
+            let end = self.prev.end_time();
+            for k in 0..p.n {
+                let tk = p.t[k];
+                if tk <= end {
+                    self.prev.sample(tk, &mut s);
+                    p.set_iterate(k, &s.x, &s.u);
+                } else {
+                    // beyond the previous horizon: extrapolate the body, legs by IK to targets
+                    let (xg, ug) = p.reference_guess(k);
+                    let mut x = p.x[k - 1];
+                    let dt = tk - p.t[k - 1];
+                    let pos = layout::position(&x) + layout::velocity(&x) * dt;
+                    layout::set_position(&mut x, &pos);
+                    for leg in 0..N_LEGS {
+                        let rel = layout::rotation(&x).transpose() * (p.target[k][leg] - pos);
+                        match leg_ik(&p.model.params, leg, &rel) {
+                            Ok(q) => layout::set_leg_q(&mut x, leg, &q),
+                            Err(_) => layout::set_leg_q(&mut x, leg, &layout::leg_q(&xg, leg)),
+                        }
+                    }
+                    p.set_iterate(k, &x, &ug);
+                }
+            }
+        } else {
+            p.cold_start();
+            self.radius = p.scp.trust_init;
+        }
+        // the trust radius carries over between ticks (the warm start is close to the last plan)
+        let mut r = self.radius.clamp(p.scp.trust_min, p.scp.trust_max);
+        let rep = crate::scp::run(p, p.scp.max_iterations, &mut r);
+        self.radius = r;
+        crate::scp::write_plan(p, &mut self.plan, rep);
+        self.plan.report.solve_time_s = start.elapsed().as_secs_f64();
+        self.has_prev = true;
+        self.ticks += 1;
+        Ok(&self.plan)
+    }
+
+    /// The latest plan.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// Samples the latest plan at `t` (clamped to its horizon): planned state, input (u_L, u_g
+    /// per leg, u_T) and contact schedule.
+    pub fn sample(&self, t: f64, out: &mut PlanSample) {
+        self.plan.sample(t, out)
+    }
+}

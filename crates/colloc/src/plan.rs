@@ -1,0 +1,192 @@
+//! Plans (knots + interpolation) and their reports.
+
+use hrom::layout;
+use hrom::so3::orthonormalize;
+use hrom::{Input, State, N_LEGS};
+use nalgebra::Vector3;
+
+/// How an SCP run ended. An outcome, not an error: the best plan found is always returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum ScpStatus {
+    /// Max nonlinear defect and foot error ≤ `defect_tol`, virtual control ≤ `virtual_tol` and
+    /// the predicted reduction of the penalised cost is below `opt_tol`.
+    Converged,
+    /// The penalised problem is stationary but virtual control (dynamics or foot constraints
+    /// violated) remains: the constraints cannot be met, e.g. a slope steeper than atan(μ)
+    /// without thrust.
+    Infeasible,
+    /// The iteration cap was reached (the normal outcome of a bounded MPC tick).
+    #[default]
+    MaxIterations,
+    /// The trust region shrank below `trust_min` without an acceptable step.
+    TrustRegionCollapsed,
+    /// Clarabel did not return a solution (numerical error, iteration cap or a certificate).
+    QpFailed,
+}
+
+impl ScpStatus {
+    /// Stable snake-case name (for logs and JSON).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ScpStatus::Converged => "converged",
+            ScpStatus::Infeasible => "infeasible",
+            ScpStatus::MaxIterations => "max_iterations",
+            ScpStatus::TrustRegionCollapsed => "trust_region_collapsed",
+            ScpStatus::QpFailed => "qp_failed",
+        }
+    }
+}
+
+/// Statistics of one SCP run (open-loop solve or one MPC tick).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct PlanReport {
+    /// How the run ended.
+    pub status: ScpStatus,
+    /// SCP iterations (QP solves) in this run.
+    pub scp_iterations: usize,
+    /// Clarabel solves in this run (SCP iterations plus second-order corrections).
+    pub qp_solves: usize,
+    /// Clarabel interior-point iterations summed over the run.
+    pub qp_iterations: u32,
+    /// Max over intervals of `|x_k+1 − x_k − h (f_k + 4 f_c + f_k+1)/6|` over the 33 vector
+    /// state entries and the 3 tangent-space rotation entries (what the SCP drives to zero).
+    pub max_defect: f64,
+    /// The same over all 42 entries of the paper's `vec(R)` form, including the 6 components
+    /// normal to SO(3) (Hermite–Simpson drift off the manifold; reported, not constrained).
+    pub max_defect_full: f64,
+    /// Max foot-constraint error at the knots (m).
+    pub max_foot_error: f64,
+    /// Max |ν| of the last QP (virtual control).
+    pub max_virtual_control: f64,
+    /// Max friction-cone use `‖(u_gx, u_gy)‖ / (μ_plan u_gz)` over stance knots (u_gz > 1 mN).
+    pub max_cone_use: f64,
+    /// Time-averaged thrust magnitude over the horizon (N, trapezoid over knots).
+    pub mean_thrust_n: f64,
+    /// Peak thrust magnitude at the knots (N).
+    pub peak_thrust_n: f64,
+    /// Tracking and effort cost of the plan.
+    pub cost: f64,
+    /// Final trust radius.
+    pub trust_radius: f64,
+    /// Wall time of the run (s), measured outside the QP for reporting only.
+    pub solve_time_s: f64,
+}
+
+/// A plan sampled at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanSample {
+    /// State on the cubic Hermite interpolant (paper Eq. 13), `R` re-orthonormalised.
+    pub x: State,
+    /// Input, linear between knots: `u_L` (joint acceleration refs), `u_g` per leg, `u_T`.
+    pub u: Input,
+    /// Contact schedule at this time (true = stance), legs 0 FR, 1 FL, 2 HR, 3 HL.
+    pub stance: [bool; N_LEGS],
+}
+
+impl Default for PlanSample {
+    fn default() -> Self {
+        Self { x: State::zeros(), u: Input::zeros(), stance: [false; N_LEGS] }
+    }
+}
+
+/// A trajectory on the knots with the data to interpolate it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Knot times (s).
+    pub t: Vec<f64>,
+    /// Knot states.
+    pub x: Vec<State>,
+    /// Knot inputs.
+    pub u: Vec<Input>,
+    /// `f_ROM(x_k, u_k)` at the knots (Hermite slopes).
+    pub xdot: Vec<State>,
+    /// Contact per interval (true = stance), `t.len() − 1` entries.
+    pub stance: Vec<[bool; N_LEGS]>,
+    /// Whether a foot may carry force at each knot (stance on both sides).
+    pub force_ok: Vec<[bool; N_LEGS]>,
+    /// Foot targets at the knots (S, m): touchdown points in stance, swing reference in swing.
+    pub foot_target: Vec<[Vector3<f64>; N_LEGS]>,
+    /// Report of the run that produced the plan.
+    pub report: PlanReport,
+}
+
+impl Plan {
+    pub(crate) fn with_knots(n: usize) -> Self {
+        Self {
+            t: vec![0.0; n],
+            x: vec![State::zeros(); n],
+            u: vec![Input::zeros(); n],
+            xdot: vec![State::zeros(); n],
+            stance: vec![[false; N_LEGS]; n.saturating_sub(1)],
+            force_ok: vec![[false; N_LEGS]; n],
+            foot_target: vec![[Vector3::zeros(); N_LEGS]; n],
+            report: PlanReport::default(),
+        }
+    }
+
+    /// Number of knots.
+    pub fn knots(&self) -> usize {
+        self.t.len()
+    }
+
+    /// First knot time (s).
+    pub fn start_time(&self) -> f64 {
+        self.t[0]
+    }
+
+    /// Last knot time (s).
+    pub fn end_time(&self) -> f64 {
+        self.t[self.t.len() - 1]
+    }
+
+    /// Interval index and local fraction for time `t` (clamped to the horizon).
+    fn locate(&self, t: f64) -> (usize, f64) {
+        let n = self.t.len();
+        if n < 2 || t <= self.t[0] {
+            return (0, 0.0);
+        }
+        if t >= self.t[n - 1] {
+            return (n - 2, 1.0);
+        }
+        let mut k = match self.t.binary_search_by(|a| a.total_cmp(&t)) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        };
+        if k >= n - 1 {
+            k = n - 2;
+        }
+        let h = self.t[k + 1] - self.t[k];
+        (k, ((t - self.t[k]) / h).clamp(0.0, 1.0))
+    }
+
+    /// Samples the plan at `t` (clamped to the horizon) into `out`. No allocation.
+    pub fn sample(&self, t: f64, out: &mut PlanSample) {
+        let (k, s) = self.locate(t);
+        let h = self.t[k + 1] - self.t[k];
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        out.x =
+            self.x[k] * h00 + self.xdot[k] * (h10 * h) + self.x[k + 1] * h01 + self.xdot[k + 1] * (h11 * h);
+        let r = orthonormalize(&layout::rotation(&out.x));
+        layout::set_rotation(&mut out.x, &r);
+        out.u = self.u[k] * (1.0 - s) + self.u[k + 1] * s;
+        out.stance = self.stance[k];
+    }
+
+    /// Planned state at `t` (Hermite, R re-orthonormalised).
+    pub fn state_at(&self, t: f64) -> State {
+        let mut s = PlanSample::default();
+        self.sample(t, &mut s);
+        s.x
+    }
+
+    /// Planned input at `t` (linear).
+    pub fn input_at(&self, t: f64) -> Input {
+        let mut s = PlanSample::default();
+        self.sample(t, &mut s);
+        s.u
+    }
+}

@@ -1,0 +1,1090 @@
+//! One transcription: horizon, schedule data, current iterate, linearisation and the QP.
+//!
+//! QP variables (Clarabel `x`): `[δx_0 … δx_N−1 (NT each), δu_0 … δu_N−1 (NU each), ν⁺, ν⁻]`.
+//! Rows, in cone order:
+//! * zero cone: initial state (NT), linearised defects (NT per interval), foot equalities
+//!   (12 per knot k ≥ 1; stance feet at their touchdown point, swing feet on the swing reference);
+//! * nonnegative cone: ν⁺, ν⁻ ≥ 0; trust-region box `|δ_i| ≤ r σ_i`; joint boxes on q_L, q̇_L
+//!   (k ≥ 1) and u_L; upper bound of each normal force;
+//! * second-order cones: friction `‖(u_gx, u_gy)‖ ≤ μ u_gz` per foot and knot; thrust
+//!   `‖u_T‖ ≤ T_max` per knot.
+//!
+//! Swing feet carry no force: the GRF columns of a foot that is not in stance on both sides of a
+//! knot are zeroed in the defect rows (values only, the pattern is unchanged) and its GRF is set
+//! to exactly zero in the plan. With `T_max = 0` thrust is removed the same way.
+#![allow(non_snake_case)]
+
+use crate::error::{check_finite, CollocError};
+use crate::gait::swing_reference;
+use crate::qp::{Pattern, QpData, QpOptions, QpResult};
+use crate::settings::{ProblemSettings, ScpSettings};
+use crate::transcription::{
+    right_tangent, tangent_error, IntervalLin, KnotData, KnotLin, NT, T_P, T_QD, T_TH, T_V, T_W,
+};
+use clarabel::solver::SupportedConeT;
+use hrom::kinematics::{foot_position, foot_position_jacobian, leg_ik};
+use hrom::layout::{self, U_G, U_L, U_T};
+use hrom::{Input, Jac3x, Model, State, NU, N_LEGS};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// Variables per knot in the QP.
+const NZ: usize = NT + NU;
+
+/// Nonlinear merit of an iterate.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Merit {
+    /// Tracking and effort cost.
+    pub cost: f64,
+    /// Sum of |projected defects| and |foot errors| (without λ).
+    pub violation: f64,
+    /// Max over intervals of the defect `|x_k+1 − x_k − h (f_k + 4 f_c + f_k+1)/6|` on the 33
+    /// vector entries and the 3 rotation entries projected on the tangent space of SO(3).
+    pub max_defect: f64,
+    /// The same over all 42 entries of the paper form, i.e. including the 6 components of the
+    /// rotation defect normal to SO(3) (Hermite–Simpson drift off the manifold, not constrained).
+    pub max_defect_full: f64,
+    /// Max foot constraint error (m).
+    pub max_foot_error: f64,
+    /// Max terminal body-velocity error (m/s), 0 unless `terminal_velocity` is on.
+    pub max_terminal_error: f64,
+}
+
+impl Merit {
+    /// Penalised cost `J = cost + λ · violation`.
+    pub fn penalised(&self, lambda: f64) -> f64 {
+        self.cost + lambda * self.violation
+    }
+}
+
+pub(crate) struct Problem {
+    pub model: Model,
+    pub ps: ProblemSettings,
+    pub scp: ScpSettings,
+    pub n: usize,
+    nc: usize,
+    // --- horizon data
+    pub t: Vec<f64>,
+    pub hs: Vec<f64>,
+    pub w: Vec<f64>,
+    pub force_ok: Vec<[bool; N_LEGS]>,
+    pub target: Vec<[Vector3<f64>; N_LEGS]>,
+    pub xref: Vec<State>,
+    pub x0: State,
+    // --- iterate and candidate
+    pub x: Vec<State>,
+    pub u: Vec<Input>,
+    pub xc: Vec<State>,
+    pub uc: Vec<Input>,
+    // --- linearisation buffers
+    knots: Vec<KnotLin>,
+    ints: Vec<IntervalLin>,
+    fk: Vec<State>,
+    jf: Vec<SMatrix<f64, 3, NT>>,
+    jfull: Jac3x,
+    // --- QP
+    qp: QpData,
+    masks: Masks,
+    slots: Slots,
+    qdiag: [f64; NT],
+    rdiag: [f64; NU],
+    sigma: [f64; NZ],
+    box_rows: Vec<BoxRow>,
+    tr_vars: Vec<(usize, f64)>,
+    pub nu_max: f64,
+    nu_sol: Vec<f64>,
+    cand_d: Vec<[f64; NT]>,
+    cand_e: Vec<[Vector3<f64>; N_LEGS]>,
+    cand_term: Vector3<f64>,
+}
+
+#[derive(Clone, Copy)]
+enum BoxKind {
+    State(usize, usize, f64),
+    Input(usize, usize, f64),
+}
+
+#[derive(Clone, Copy)]
+struct BoxRow {
+    kind: BoxKind,
+    sign: f64,
+}
+
+struct Masks {
+    x0: Vec<(usize, usize)>,
+    u0: Vec<(usize, usize)>,
+    x1: Vec<(usize, usize)>,
+    u1: Vec<(usize, usize)>,
+    foot: [Vec<(usize, usize)>; N_LEGS],
+}
+
+struct Slots {
+    def: Vec<usize>,
+    feet: Vec<usize>,
+    fric: usize,
+    tr: usize,
+    term: usize,
+}
+
+/// Force scale (N) of the cone rows: rows are divided by it so that every `b` entry is O(1)
+/// (Clarabel's feasibility tolerance is relative to ‖b‖∞).
+const F_SCALE: f64 = 20.0;
+
+struct Rows {
+    init: usize,
+    def: usize,
+    feet: usize,
+    term: usize,
+    nu: usize,
+    tr: usize,
+    boxes: usize,
+    fric: usize,
+    thrust: usize,
+    m: usize,
+}
+
+fn var_x(k: usize) -> usize {
+    NT * k
+}
+
+impl Problem {
+    fn var_u(&self, k: usize) -> usize {
+        NT * self.n + NU * k
+    }
+    fn var_nup(&self, j: usize) -> usize {
+        NZ * self.n + j
+    }
+    fn var_num(&self, j: usize) -> usize {
+        NZ * self.n + self.nc + j
+    }
+
+    fn rows(&self) -> Rows {
+        let n = self.n;
+        let init = 0;
+        let def = init + NT;
+        let feet = def + NT * (n - 1);
+        let term = feet + 12 * (n - 1);
+        let nu = term + 3;
+        let tr = nu + 2 * self.nc;
+        let boxes = tr + 2 * self.tr_vars.len();
+        let fric = boxes + self.box_rows.len();
+        let thrust = fric + 12 * n;
+        let m = thrust + 4 * n;
+        Rows { init, def, feet, term, nu, tr, boxes, fric, thrust, m }
+    }
+
+    /// Allocates every buffer and builds the QP pattern for `ps.knots` knots.
+    pub fn new(model: Model, ps: ProblemSettings, scp: ScpSettings) -> Result<Self, CollocError> {
+        ps.validate()?;
+        scp.validate()?;
+        let n = ps.knots;
+        let nc = (NT + 12) * (n - 1) + 3;
+        let masks = structural_masks(&model);
+        let lim = model.params.limits;
+        // Trust-region scales σ per tangent state / input entry.
+        let mut sigma = [0.0; NZ];
+        for leg in 0..N_LEGS {
+            sigma[3 * leg] = 0.3;
+            sigma[3 * leg + 1] = 0.3;
+            sigma[3 * leg + 2] = 0.05;
+            sigma[T_QD + 3 * leg] = 3.0;
+            sigma[T_QD + 3 * leg + 1] = 3.0;
+            sigma[T_QD + 3 * leg + 2] = 0.5;
+        }
+        for i in 0..3 {
+            sigma[T_TH + i] = 0.2;
+            sigma[T_P + i] = 0.05;
+            sigma[T_W + i] = 2.0;
+            sigma[T_V + i] = 0.5;
+        }
+        for i in 0..12 {
+            sigma[NT + U_L + i] = 50.0;
+            sigma[NT + U_G + i] = 20.0;
+        }
+        for i in 0..3 {
+            sigma[NT + U_T + i] = 20.0;
+        }
+        let mut p = Self {
+            model,
+            ps,
+            scp,
+            n,
+            nc,
+            t: vec![0.0; n],
+            hs: vec![0.0; n - 1],
+            w: vec![0.0; n],
+            force_ok: vec![[false; N_LEGS]; n],
+            target: vec![[Vector3::zeros(); N_LEGS]; n],
+            xref: vec![State::zeros(); n],
+            x0: State::zeros(),
+            x: vec![State::zeros(); n],
+            u: vec![Input::zeros(); n],
+            xc: vec![State::zeros(); n],
+            uc: vec![Input::zeros(); n],
+            knots: vec![KnotLin::zeros(); n],
+            ints: vec![IntervalLin::zeros(); n - 1],
+            fk: vec![State::zeros(); n],
+            jf: vec![SMatrix::zeros(); n * N_LEGS],
+            jfull: Jac3x::zeros(),
+            qp: QpData::new(
+                1,
+                1,
+                &Pattern::default(),
+                0,
+                vec![],
+                QpOptions { max_iter: 1, tol: 1e-8, refinement: true },
+            ),
+            masks,
+            slots: Slots { def: vec![], feet: vec![], fric: 0, tr: 0, term: 0 },
+            qdiag: [0.0; NT],
+            rdiag: [0.0; NU],
+            sigma,
+            box_rows: vec![],
+            tr_vars: vec![],
+            nu_max: 0.0,
+            nu_sol: vec![0.0; nc],
+            cand_d: vec![[0.0; NT]; n - 1],
+            cand_e: vec![[Vector3::zeros(); N_LEGS]; n],
+            cand_term: Vector3::zeros(),
+        };
+        // trust-region variables: states k ≥ 1, all inputs
+        for k in 1..n {
+            for i in 0..NT {
+                p.tr_vars.push((var_x(k) + i, sigma[i]));
+            }
+        }
+        for k in 0..n {
+            for i in 0..NU {
+                p.tr_vars.push((p.var_u(k) + i, sigma[NT + i]));
+            }
+        }
+        // joint boxes
+        let qlo = [lim.phi[0], lim.gamma[0], lim.r[0]];
+        let qhi = [lim.phi[1], lim.gamma[1], lim.r[1]];
+        let qd = [lim.phi_rate, lim.gamma_rate, lim.r_rate];
+        for k in 1..n {
+            for i in 0..12 {
+                p.box_rows.push(BoxRow { kind: BoxKind::State(k, i, qhi[i % 3]), sign: 1.0 });
+                p.box_rows.push(BoxRow { kind: BoxKind::State(k, i, qlo[i % 3]), sign: -1.0 });
+                p.box_rows.push(BoxRow { kind: BoxKind::State(k, T_QD + i, qd[i % 3]), sign: 1.0 });
+                p.box_rows.push(BoxRow { kind: BoxKind::State(k, T_QD + i, -qd[i % 3]), sign: -1.0 });
+            }
+        }
+        for k in 0..n {
+            for i in 0..12 {
+                p.box_rows.push(BoxRow { kind: BoxKind::Input(k, U_L + i, lim.accel), sign: 1.0 });
+                p.box_rows.push(BoxRow { kind: BoxKind::Input(k, U_L + i, -lim.accel), sign: -1.0 });
+            }
+            for leg in 0..N_LEGS {
+                p.box_rows.push(BoxRow { kind: BoxKind::Input(k, U_G + 3 * leg + 2, ps.grf_max), sign: 1.0 });
+            }
+        }
+        p.build_qp();
+        p.set_weights();
+        Ok(p)
+    }
+
+    fn build_qp(&mut self) {
+        let n = self.n;
+        let r = self.rows();
+        let mut pat = Pattern::default();
+        for i in 0..NT {
+            pat.push(r.init + i, var_x(0) + i);
+        }
+        let mut def = Vec::with_capacity(n - 1);
+        for k in 0..n - 1 {
+            def.push(pat.len());
+            let row = r.def + NT * k;
+            for &(i, j) in &self.masks.x0 {
+                pat.push(row + i, var_x(k) + j);
+            }
+            for &(i, j) in &self.masks.u0 {
+                pat.push(row + i, self.var_u(k) + j);
+            }
+            for &(i, j) in &self.masks.x1 {
+                pat.push(row + i, var_x(k + 1) + j);
+            }
+            for &(i, j) in &self.masks.u1 {
+                pat.push(row + i, self.var_u(k + 1) + j);
+            }
+            for i in 0..NT {
+                pat.push(row + i, self.var_nup(NT * k + i));
+            }
+            for i in 0..NT {
+                pat.push(row + i, self.var_num(NT * k + i));
+            }
+        }
+        let mut feet = Vec::with_capacity((n - 1) * N_LEGS);
+        for k in 1..n {
+            for leg in 0..N_LEGS {
+                feet.push(pat.len());
+                let row = r.feet + 12 * (k - 1) + 3 * leg;
+                let j0 = NT * (n - 1) + 12 * (k - 1) + 3 * leg;
+                for &(i, j) in &self.masks.foot[leg] {
+                    pat.push(row + i, var_x(k) + j);
+                }
+                for i in 0..3 {
+                    pat.push(row + i, self.var_nup(j0 + i));
+                }
+                for i in 0..3 {
+                    pat.push(row + i, self.var_num(j0 + i));
+                }
+            }
+        }
+        let term_slot = pat.len();
+        for i in 0..3 {
+            let j = (NT + 12) * (n - 1) + i;
+            pat.push(r.term + i, var_x(n - 1) + T_V + i);
+            pat.push(r.term + i, self.var_nup(j));
+            pat.push(r.term + i, self.var_num(j));
+        }
+        let nu_slot = pat.len();
+        for j in 0..self.nc {
+            pat.push(r.nu + 2 * j, self.var_nup(j));
+            pat.push(r.nu + 2 * j + 1, self.var_num(j));
+        }
+        let tr_slot = pat.len();
+        for (a, &(v, _)) in self.tr_vars.iter().enumerate() {
+            pat.push(r.tr + 2 * a, v);
+            pat.push(r.tr + 2 * a + 1, v);
+        }
+        for (a, br) in self.box_rows.iter().enumerate() {
+            let v = match br.kind {
+                BoxKind::State(k, i, _) => var_x(k) + i,
+                BoxKind::Input(k, i, _) => self.var_u(k) + i,
+            };
+            pat.push(r.boxes + a, v);
+        }
+        let fric = pat.len();
+        for k in 0..n {
+            for leg in 0..N_LEGS {
+                let row = r.fric + 12 * k + 3 * leg;
+                let c = self.var_u(k) + U_G + 3 * leg;
+                pat.push(row, c + 2);
+                pat.push(row + 1, c);
+                pat.push(row + 2, c + 1);
+            }
+        }
+        for k in 0..n {
+            for i in 0..3 {
+                pat.push(r.thrust + 4 * k + 1 + i, self.var_u(k) + U_T + i);
+            }
+        }
+        let nvar = NZ * n + 2 * self.nc;
+        let n_zero = r.nu;
+        let n_nn = r.fric - r.nu;
+        let mut cones = vec![SupportedConeT::ZeroConeT(n_zero), SupportedConeT::NonnegativeConeT(n_nn)];
+        for _ in 0..N_LEGS * n {
+            cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+        for _ in 0..n {
+            cones.push(SupportedConeT::SecondOrderConeT(4));
+        }
+        self.qp = QpData::new(
+            nvar,
+            r.m,
+            &pat,
+            NZ * n,
+            cones,
+            QpOptions {
+                max_iter: self.scp.qp_max_iter,
+                tol: self.scp.qp_tol,
+                refinement: self.scp.qp_refinement,
+            },
+        );
+        self.slots = Slots { def, feet, fric, tr: tr_slot, term: term_slot };
+        // constant entries
+        let s = &mut self.qp.a_slot;
+        for v in s.iter_mut().take(NT) {
+            *v = 1.0;
+        }
+        let mut idx = nu_slot;
+        for _ in 0..self.nc {
+            s[idx] = -1.0;
+            s[idx + 1] = -1.0;
+            idx += 2;
+        }
+        for _ in 0..self.tr_vars.len() {
+            s[idx] = 1.0;
+            s[idx + 1] = -1.0;
+            idx += 2;
+        }
+        for br in &self.box_rows {
+            s[idx] = br.sign / box_scale(br);
+            idx += 1;
+        }
+        debug_assert_eq!(idx, self.slots.fric);
+        let mu = self.ps.mu;
+        for _ in 0..N_LEGS * n {
+            s[idx] = -mu / F_SCALE;
+            s[idx + 1] = -1.0 / F_SCALE;
+            s[idx + 2] = -1.0 / F_SCALE;
+            idx += 3;
+        }
+        for _ in 0..3 * n {
+            s[idx] = -1.0 / F_SCALE;
+            idx += 1;
+        }
+        debug_assert_eq!(idx, s.len());
+    }
+
+    fn set_weights(&mut self) {
+        let w = &self.ps.weights;
+        let mut q = [0.0; NT];
+        for i in 0..12 {
+            q[i] = w.posture;
+            q[T_QD + i] = w.joint_rate;
+        }
+        for i in 0..3 {
+            q[T_TH + i] = w.attitude;
+            q[T_W + i] = w.omega;
+            q[T_V + i] = w.velocity;
+        }
+        q[T_P] = w.position_xy;
+        q[T_P + 1] = w.position_xy;
+        q[T_P + 2] = w.height;
+        let mut r = [0.0; NU];
+        for i in 0..12 {
+            r[U_L + i] = w.joint_accel;
+        }
+        for leg in 0..N_LEGS {
+            r[U_G + 3 * leg] = w.grf_tangential;
+            r[U_G + 3 * leg + 1] = w.grf_tangential;
+            r[U_G + 3 * leg + 2] = w.grf_normal;
+        }
+        for i in 0..3 {
+            r[U_T + i] = w.thrust;
+        }
+        self.qdiag = q;
+        self.rdiag = r;
+    }
+
+    fn thrust_enabled(&self) -> bool {
+        self.ps.thrust_max > 0.0
+    }
+
+    /// Sets knot times from `t0` (first interval shortened to reach the knot grid), the schedule
+    /// data (force flags, foot targets) and the reference, for initial state `x0`.
+    pub fn set_horizon(&mut self, t0: f64, x0: &State) -> Result<(), CollocError> {
+        check_finite("x0", x0.as_slice())?;
+        check_finite("t0", &[t0])?;
+        let n = self.n;
+        let h = self.ps.h();
+        let g = self.ps.gait;
+        self.x0 = *x0;
+        // grid
+        let k_grid = (t0 / h).floor();
+        let mut t1 = (k_grid + 1.0) * h;
+        if t0 - k_grid * h < 1e-6 * h {
+            t1 = k_grid * h + h;
+        }
+        if t1 - t0 < 1e-6 * h {
+            t1 += h;
+        }
+        self.t[0] = t0;
+        for k in 1..n {
+            self.t[k] = t1 + (k - 1) as f64 * h;
+        }
+        for k in 0..n - 1 {
+            self.hs[k] = self.t[k + 1] - self.t[k];
+        }
+        for k in 0..n {
+            let a = if k > 0 { self.hs[k - 1] } else { 0.0 };
+            let b = if k < n - 1 { self.hs[k] } else { 0.0 };
+            self.w[k] = 0.5 * (a + b);
+        }
+        let stance_int = |leg: usize, k: usize, t: &[f64]| g.in_stance(leg, 0.5 * (t[k] + t[k + 1]));
+        let p = self.model.params;
+        let p0 = layout::position(x0);
+        let rf = self.ps.reference;
+        let v = rf.speed;
+        let landing = |leg: usize, t_td: f64| -> Vector3<f64> {
+            let tc = t_td + 0.5 * g.stance_duration(leg) - t0;
+            let lh = p.hip_offset[leg];
+            Vector3::new(p0.x + v * tc + lh.x, p0.y + lh.y, 0.0)
+        };
+        for leg in 0..N_LEGS {
+            let foot0 = foot_position(&p, x0, leg);
+            let s0 = stance_int(leg, 0, &self.t);
+            let mut stance_point = foot0;
+            let mut swing_start = (foot0, if s0 { 0.0 } else { g.swing_progress(leg, t0) });
+            self.target[0][leg] = foot0;
+            for k in 0..n {
+                let prev = k > 0 && stance_int(leg, k - 1, &self.t);
+                let next = k + 1 < n && stance_int(leg, k, &self.t);
+                self.force_ok[k][leg] = match (k == 0, k + 1 == n) {
+                    (true, true) => false,
+                    (true, false) => next,
+                    (false, true) => prev,
+                    (false, false) => prev && next,
+                };
+                if k == 0 {
+                    continue;
+                }
+                let tk = self.t[k];
+                if prev {
+                    self.target[k][leg] = stance_point;
+                    if !next {
+                        swing_start = (stance_point, 0.0);
+                    }
+                } else if next {
+                    stance_point = landing(leg, tk);
+                    self.target[k][leg] = stance_point;
+                } else {
+                    let t_td = g.next_touchdown(leg, tk);
+                    let land = landing(leg, t_td);
+                    self.target[k][leg] = swing_reference(
+                        &swing_start.0,
+                        swing_start.1,
+                        &land,
+                        g.swing_progress(leg, tk),
+                        g.swing_apex,
+                    );
+                }
+            }
+        }
+        // reference states
+        for k in 0..n {
+            let mut xr = State::zeros();
+            let q = Vector3::new(rf.posture[0], rf.posture[1], rf.posture[2]);
+            for leg in 0..N_LEGS {
+                layout::set_leg_q(&mut xr, leg, &q);
+            }
+            layout::set_rotation(&mut xr, &Matrix3::identity());
+            layout::set_position(&mut xr, &Vector3::new(p0.x + v * (self.t[k] - t0), p0.y, rf.height));
+            layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, 0.0));
+            self.xref[k] = xr;
+        }
+        // P diagonal
+        for k in 0..n {
+            for i in 0..NT {
+                self.qp.p_diag[var_x(k) + i] = 2.0 * self.w[k] * self.qdiag[i];
+            }
+            let base = NT * n + NU * k;
+            for i in 0..NU {
+                self.qp.p_diag[base + i] = 2.0 * self.w[k] * self.rdiag[i];
+            }
+        }
+        Ok(())
+    }
+
+    /// Cleans an input for knot `k`: swing feet and disabled thrust exactly zero.
+    fn clean_input(&self, k: usize, u: &mut Input) {
+        for leg in 0..N_LEGS {
+            if !self.force_ok[k][leg] {
+                layout::set_grf(u, leg, &Vector3::zeros());
+            }
+        }
+        if !self.thrust_enabled() {
+            layout::set_thrust(u, &Vector3::zeros());
+        }
+    }
+
+    /// A guess for knot `k` from the reference: body on the reference, legs by IK to the foot
+    /// targets, static GRF split inside the cone and thrust for the rest.
+    pub fn reference_guess(&self, k: usize) -> (State, Input) {
+        let p = &self.model.params;
+        let mut x = self.xref[k];
+        for leg in 0..N_LEGS {
+            let rel = self.target[k][leg] - layout::position(&x);
+            if let Ok(q) = leg_ik(p, leg, &rel) {
+                layout::set_leg_q(&mut x, leg, &q);
+            }
+        }
+        let mut u = Input::zeros();
+        let f_need = -self.model.gravity_s() * p.mass;
+        let nst = self.force_ok[k].iter().filter(|&&b| b).count();
+        if nst > 0 {
+            let mu = 0.8 * self.ps.mu;
+            let fz = f_need.z.max(0.0);
+            let t = Vector3::new(f_need.x, f_need.y, 0.0);
+            let tn = t.norm();
+            let scale = if tn > mu * fz { mu * fz / tn } else { 1.0 };
+            let fc = Vector3::new(t.x * scale, t.y * scale, fz);
+            for leg in 0..N_LEGS {
+                if self.force_ok[k][leg] {
+                    layout::set_grf(&mut u, leg, &(fc / nst as f64));
+                }
+            }
+            if self.thrust_enabled() {
+                let mut th = f_need - fc;
+                let tn = th.norm();
+                if tn > 0.9 * self.ps.thrust_max {
+                    th *= 0.9 * self.ps.thrust_max / tn;
+                }
+                layout::set_thrust(&mut u, &th);
+            }
+        }
+        (x, u)
+    }
+
+    /// Cold start: every knot from [`Self::reference_guess`], knot 0 = x0.
+    pub fn cold_start(&mut self) {
+        for k in 0..self.n {
+            let (x, u) = self.reference_guess(k);
+            self.x[k] = x;
+            self.u[k] = u;
+        }
+        self.x[0] = self.x0;
+        for k in 0..self.n {
+            let mut u = self.u[k];
+            self.clean_input(k, &mut u);
+            self.u[k] = u;
+        }
+    }
+
+    /// Sets the iterate from externally provided knots (warm start); knot 0 forced to x0 and
+    /// inputs cleaned for the schedule.
+    pub fn set_iterate(&mut self, k: usize, x: &State, u: &Input) {
+        self.x[k] = *x;
+        let mut u = *u;
+        self.clean_input(k, &mut u);
+        self.u[k] = u;
+        if k == 0 {
+            self.x[0] = self.x0;
+        }
+    }
+
+    /// Nonlinear merit of (xs, us).
+    pub fn merit(&mut self, cand: bool) -> Merit {
+        let (xs, us) = if cand { (&self.xc, &self.uc) } else { (&self.x, &self.u) };
+        let n = self.n;
+        for k in 0..n {
+            self.model.f(&xs[k], &us[k], &mut self.fk[k]);
+        }
+        let mut m = Merit::default();
+        let mut fc = State::zeros();
+        let mut dproj = [0.0; NT];
+        for k in 0..n - 1 {
+            let h = self.hs[k];
+            let (xm, um) = crate::transcription::midpoint(
+                &xs[k],
+                &xs[k + 1],
+                &self.fk[k],
+                &self.fk[k + 1],
+                &us[k],
+                &us[k + 1],
+                h,
+            );
+            self.model.f(&xm, &um, &mut fc);
+            let d = crate::transcription::defect(&xs[k], &xs[k + 1], &self.fk[k], &self.fk[k + 1], &fc, h);
+            m.max_defect_full = m.max_defect_full.max(d.amax());
+            let pr = crate::transcription::rotation_projection(&layout::rotation(&xs[k + 1]));
+            crate::transcription::project_defect(&d, &pr, &mut dproj);
+            m.max_defect = dproj.iter().fold(m.max_defect, |a, b| a.max(b.abs()));
+            if cand {
+                self.cand_d[k] = dproj;
+            }
+            m.violation += dproj.iter().map(|a| a.abs()).sum::<f64>();
+        }
+        let p = &self.model.params;
+        for k in 1..n {
+            for leg in 0..N_LEGS {
+                let e = self.target[k][leg] - foot_position(p, &xs[k], leg);
+                if cand {
+                    self.cand_e[k][leg] = e;
+                }
+                m.max_foot_error = m.max_foot_error.max(e.amax());
+                m.violation += e.abs().sum();
+            }
+        }
+        if self.ps.terminal_velocity {
+            let e = layout::velocity(&self.xref[n - 1]) - layout::velocity(&xs[n - 1]);
+            if cand {
+                self.cand_term = e;
+            }
+            m.max_terminal_error = e.amax();
+            m.violation += e.abs().sum();
+        }
+        let mut e = [0.0; NT];
+        for k in 0..n {
+            tangent_error(&xs[k], &self.xref[k], &mut e);
+            let mut c = 0.0;
+            for i in 0..NT {
+                c += self.qdiag[i] * e[i] * e[i];
+            }
+            for i in 0..NU {
+                c += self.rdiag[i] * us[k][i] * us[k][i];
+            }
+            m.cost += self.w[k] * c;
+        }
+        m
+    }
+
+    /// Linearises about the iterate and writes A, b, q (trust radius `r`).
+    pub fn linearise(&mut self, r: f64) {
+        let n = self.n;
+        let rows = self.rows();
+        for k in 0..n {
+            self.knots[k].eval(&self.model, &self.x[k], &self.u[k]);
+        }
+        for k in 0..n - 1 {
+            let (a, b) = self.knots.split_at(k + 1);
+            self.ints[k].eval(
+                &self.model,
+                KnotData { x: &self.x[k], u: &self.u[k], lin: &a[k] },
+                KnotData { x: &self.x[k + 1], u: &self.u[k + 1], lin: &b[0] },
+                self.hs[k],
+            );
+        }
+        let p = self.model.params;
+        let thrust_on = self.thrust_enabled();
+        // ---- A values: defects
+        for k in 0..n - 1 {
+            let il = &self.ints[k];
+            let mut s = self.slots.def[k];
+            let a = &mut self.qp.a_slot;
+            for &(i, j) in &self.masks.x0 {
+                a[s] = il.Gx0[(i, j)];
+                s += 1;
+            }
+            for &(i, j) in &self.masks.u0 {
+                a[s] = if input_active(j, &self.force_ok[k], thrust_on) { il.Gu0[(i, j)] } else { 0.0 };
+                s += 1;
+            }
+            for &(i, j) in &self.masks.x1 {
+                a[s] = il.Gx1[(i, j)];
+                s += 1;
+            }
+            for &(i, j) in &self.masks.u1 {
+                a[s] = if input_active(j, &self.force_ok[k + 1], thrust_on) { il.Gu1[(i, j)] } else { 0.0 };
+                s += 1;
+            }
+            for _ in 0..NT {
+                a[s] = 1.0;
+                s += 1;
+            }
+            for _ in 0..NT {
+                a[s] = -1.0;
+                s += 1;
+            }
+            for i in 0..NT {
+                self.qp.b[rows.def + NT * k + i] = -il.d[i];
+            }
+        }
+        // ---- feet
+        for k in 1..n {
+            let e = &self.knots[k].E;
+            for leg in 0..N_LEGS {
+                foot_position_jacobian(&p, &self.x[k], leg, &mut self.jfull);
+                let jf = &mut self.jf[k * N_LEGS + leg];
+                right_tangent(&self.jfull, e, jf);
+                let mut s = self.slots.feet[(k - 1) * N_LEGS + leg];
+                let a = &mut self.qp.a_slot;
+                for &(i, j) in &self.masks.foot[leg] {
+                    a[s] = jf[(i, j)];
+                    s += 1;
+                }
+                for _ in 0..3 {
+                    a[s] = 1.0;
+                    s += 1;
+                }
+                for _ in 0..3 {
+                    a[s] = -1.0;
+                    s += 1;
+                }
+                let err = self.target[k][leg] - foot_position(&p, &self.x[k], leg);
+                for i in 0..3 {
+                    self.qp.b[rows.feet + 12 * (k - 1) + 3 * leg + i] = err[i];
+                }
+            }
+        }
+        // ---- terminal body velocity (coefficients 0 when disabled: ν is then 0)
+        let on = self.ps.terminal_velocity;
+        let ev = layout::velocity(&self.xref[n - 1]) - layout::velocity(&self.x[n - 1]);
+        for i in 0..3 {
+            let s = self.slots.term + 3 * i;
+            self.qp.a_slot[s] = if on { 1.0 } else { 0.0 };
+            self.qp.a_slot[s + 1] = 1.0;
+            self.qp.a_slot[s + 2] = -1.0;
+            self.qp.b[rows.term + i] = if on { ev[i] } else { 0.0 };
+        }
+        // ---- initial state
+        let mut e0 = [0.0; NT];
+        tangent_error(&self.x0, &self.x[0], &mut e0);
+        self.qp.b[rows.init..rows.init + NT].copy_from_slice(&e0);
+        // ---- ν rows: b = 0
+        for i in 0..2 * self.nc {
+            self.qp.b[rows.nu + i] = 0.0;
+        }
+        // ---- trust region
+        // rows scaled to `±δ/(r σ) ≤ 1`
+        for (a, &(_, sg)) in self.tr_vars.iter().enumerate() {
+            let inv = 1.0 / (r * sg);
+            self.qp.a_slot[self.slots.tr + 2 * a] = inv;
+            self.qp.a_slot[self.slots.tr + 2 * a + 1] = -inv;
+            self.qp.b[rows.tr + 2 * a] = 1.0;
+            self.qp.b[rows.tr + 2 * a + 1] = 1.0;
+        }
+        // ---- boxes
+        let mut e = [0.0; NT];
+        for (a, br) in self.box_rows.iter().enumerate() {
+            let (cur, bound) = match br.kind {
+                BoxKind::State(k, i, bd) => {
+                    let xi = self.x[k][crate::transcription::full_index(i)];
+                    (xi, bd)
+                }
+                BoxKind::Input(k, i, bd) => (self.u[k][i], bd),
+            };
+            // sign·δ ≤ sign·(bound − cur)
+            self.qp.b[rows.boxes + a] = br.sign * (bound - cur) / box_scale(br);
+        }
+        // ---- friction cones
+        for k in 0..n {
+            for leg in 0..N_LEGS {
+                let f = layout::grf(&self.u[k], leg);
+                let row = rows.fric + 12 * k + 3 * leg;
+                self.qp.b[row] = self.ps.mu * f.z / F_SCALE;
+                self.qp.b[row + 1] = f.x / F_SCALE;
+                self.qp.b[row + 2] = f.y / F_SCALE;
+            }
+            let th = layout::thrust(&self.u[k]);
+            let row = rows.thrust + 4 * k;
+            self.qp.b[row] = if thrust_on { self.ps.thrust_max } else { 1.0 } / F_SCALE;
+            for i in 0..3 {
+                self.qp.b[row + 1 + i] = th[i] / F_SCALE;
+            }
+        }
+        // ---- linear cost
+        let lam = self.ps.weights.virtual_control;
+        for k in 0..n {
+            tangent_error(&self.x[k], &self.xref[k], &mut e);
+            for i in 0..NT {
+                self.qp.q[var_x(k) + i] = 2.0 * self.w[k] * self.qdiag[i] * e[i];
+            }
+            let base = self.var_u(k);
+            for i in 0..NU {
+                self.qp.q[base + i] = 2.0 * self.w[k] * self.rdiag[i] * self.u[k][i];
+            }
+        }
+        for j in 0..2 * self.nc {
+            self.qp.q[NZ * n + j] = lam;
+        }
+    }
+
+    /// Solves the QP, writes the candidate into (xc, uc) and returns the predicted merit
+    /// (linearised cost + λ‖ν‖₁) and the scaled step size.
+    pub fn solve_qp(&mut self) -> (QpResult, f64, f64) {
+        let res = self.qp.solve();
+        let n = self.n;
+        let sol = self.qp.x();
+        if sol.len() != self.qp.n || sol.iter().any(|v| !v.is_finite()) {
+            return (res, f64::INFINITY, 0.0);
+        }
+        let thrust_on = self.ps.thrust_max > 0.0;
+        let mut pred = 0.0;
+        let mut step: f64 = 0.0;
+        let mut e = [0.0; NT];
+        for k in 0..n {
+            let dx = &sol[var_x(k)..var_x(k) + NT];
+            let base = NT * n + NU * k;
+            let mut du = [0.0; NU];
+            du.copy_from_slice(&sol[base..base + NU]);
+            for (j, d) in du.iter_mut().enumerate() {
+                if !input_active(j, &self.force_ok[k], thrust_on) {
+                    *d = -self.u[k][j];
+                }
+            }
+            self.xc[k] = if k == 0 { self.x0 } else { crate::transcription::retract(&self.x[k], dx) };
+            let mut uc = self.u[k];
+            for i in 0..NU {
+                uc[i] += du[i];
+                step = step.max((du[i] / self.sigma[NT + i]).abs());
+            }
+            self.clean_input(k, &mut uc);
+            self.uc[k] = uc;
+            tangent_error(&self.x[k], &self.xref[k], &mut e);
+            let mut c = 0.0;
+            for i in 0..NT {
+                let d = if k == 0 { 0.0 } else { dx[i] };
+                if k > 0 {
+                    step = step.max((d / self.sigma[i]).abs());
+                }
+                c += self.qdiag[i] * (e[i] + d) * (e[i] + d);
+            }
+            for i in 0..NU {
+                c += self.rdiag[i] * uc[i] * uc[i];
+            }
+            pred += self.w[k] * c;
+        }
+        let mut numax: f64 = 0.0;
+        let mut l1 = 0.0;
+        for j in 0..self.nc {
+            let v = sol[NZ * n + j] - sol[NZ * n + self.nc + j];
+            self.nu_sol[j] = v;
+            numax = numax.max(v.abs());
+            l1 += v.abs();
+        }
+        self.nu_max = numax;
+        pred += self.ps.weights.virtual_control * l1;
+        (res, pred, step)
+    }
+
+    /// Second-order correction (Maratos remedy): shifts the right-hand sides of the defect and
+    /// foot rows by the second-order residual of the last candidate, keeping the linearisation,
+    /// so that the next QP solve returns a step that lands on the nonlinear constraints to
+    /// higher order. Needs `merit(true)` of the candidate and the last `solve_qp`.
+    pub fn apply_second_order_correction(&mut self) {
+        let n = self.n;
+        let rows = self.rows();
+        for k in 0..n - 1 {
+            for i in 0..NT {
+                let r = rows.def + NT * k + i;
+                self.qp.b[r] -= self.nu_sol[NT * k + i] + self.cand_d[k][i];
+            }
+        }
+        for k in 1..n {
+            for leg in 0..N_LEGS {
+                for i in 0..3 {
+                    let j = NT * (n - 1) + 12 * (k - 1) + 3 * leg + i;
+                    let r = rows.feet + 12 * (k - 1) + 3 * leg + i;
+                    self.qp.b[r] += self.cand_e[k][leg][i] - self.nu_sol[j];
+                }
+            }
+        }
+        if self.ps.terminal_velocity {
+            for i in 0..3 {
+                let j = (NT + 12) * (n - 1) + i;
+                self.qp.b[rows.term + i] += self.cand_term[i] - self.nu_sol[j];
+            }
+        }
+    }
+
+    /// Accepts the candidate as the new iterate.
+    pub fn accept(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.xc);
+        std::mem::swap(&mut self.u, &mut self.uc);
+    }
+
+    /// Max stance-knot friction-cone use `‖(u_gx,u_gy)‖ / (μ u_gz)` over knots with u_gz > 1e-3 N.
+    pub fn max_cone_use(&self) -> f64 {
+        let mut c: f64 = 0.0;
+        for k in 0..self.n {
+            for leg in 0..N_LEGS {
+                if self.force_ok[k][leg] {
+                    let f = layout::grf(&self.u[k], leg);
+                    if f.z > 1e-3 {
+                        c = c.max(f.xy().norm() / (self.ps.mu * f.z));
+                    }
+                }
+            }
+        }
+        c
+    }
+
+    /// Evaluates `f_k` at the iterate (for plan interpolation).
+    pub fn knot_derivatives(&mut self, out: &mut [State]) {
+        for k in 0..self.n {
+            self.model.f(&self.x[k], &self.u[k], &mut out[k]);
+        }
+    }
+}
+
+/// Row scale of a box row (its bound's magnitude, at least 0.1).
+fn box_scale(br: &BoxRow) -> f64 {
+    match br.kind {
+        BoxKind::State(_, _, b) | BoxKind::Input(_, _, b) => b.abs().max(0.1),
+    }
+}
+
+/// Whether input entry `j` is a decision at a knot with these force flags.
+fn input_active(j: usize, force_ok: &[bool; N_LEGS], thrust_on: bool) -> bool {
+    if (U_G..U_G + 12).contains(&j) {
+        force_ok[(j - U_G) / 3]
+    } else if j >= U_T {
+        thrust_on
+    } else {
+        true
+    }
+}
+
+/// Structural nonzero patterns of the tangent defect blocks and foot Jacobians, found as the
+/// union of nonzeros at a few generic points (every exact zero there is structural).
+fn structural_masks(model: &Model) -> Masks {
+    let mut seed: u64 = 12345;
+    let mut rnd = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut mx0 = [[false; NT]; NT];
+    let mut mx1 = [[false; NT]; NT];
+    let mut mu0 = [[false; NU]; NT];
+    let mut mu1 = [[false; NU]; NT];
+    let mut mf = [[[false; NT]; 3]; N_LEGS];
+    let mut k0 = KnotLin::zeros();
+    let mut k1 = KnotLin::zeros();
+    let mut il = IntervalLin::zeros();
+    let mut jfull = Jac3x::zeros();
+    let mut jf = SMatrix::<f64, 3, NT>::zeros();
+    for _ in 0..3 {
+        let mut gen = || {
+            let mut x = State::zeros();
+            for leg in 0..N_LEGS {
+                layout::set_leg_q(&mut x, leg, &Vector3::new(0.4 * rnd(), 0.3 * rnd(), 0.28 + 0.02 * rnd()));
+                layout::set_leg_qd(&mut x, leg, &Vector3::new(rnd(), rnd(), rnd()));
+            }
+            let r = hrom::so3::exp(&Vector3::new(rnd(), rnd(), rnd()));
+            layout::set_rotation(&mut x, &r);
+            layout::set_position(&mut x, &Vector3::new(rnd(), rnd(), 0.25 + 0.1 * rnd()));
+            layout::set_omega(&mut x, &Vector3::new(rnd(), rnd(), rnd()));
+            layout::set_velocity(&mut x, &Vector3::new(rnd(), rnd(), rnd()));
+            let mut u = Input::zeros();
+            for i in 0..NU {
+                u[i] = 10.0 * rnd();
+            }
+            (x, u)
+        };
+        let (x0, u0) = gen();
+        let (x1, u1) = gen();
+        k0.eval(model, &x0, &u0);
+        k1.eval(model, &x1, &u1);
+        il.eval(model, KnotData { x: &x0, u: &u0, lin: &k0 }, KnotData { x: &x1, u: &u1, lin: &k1 }, 0.05);
+        for i in 0..NT {
+            for j in 0..NT {
+                mx0[i][j] |= il.Gx0[(i, j)] != 0.0;
+                mx1[i][j] |= il.Gx1[(i, j)] != 0.0;
+            }
+            for j in 0..NU {
+                mu0[i][j] |= il.Gu0[(i, j)] != 0.0;
+                mu1[i][j] |= il.Gu1[(i, j)] != 0.0;
+            }
+        }
+        for (leg, m) in mf.iter_mut().enumerate() {
+            foot_position_jacobian(&model.params, &x1, leg, &mut jfull);
+            right_tangent(&jfull, &k1.E, &mut jf);
+            for i in 0..3 {
+                for j in 0..NT {
+                    m[i][j] |= jf[(i, j)] != 0.0;
+                }
+            }
+        }
+    }
+    let list = |m: &dyn Fn(usize, usize) -> bool, c: usize| {
+        let mut v = Vec::new();
+        for i in 0..NT {
+            for j in 0..c {
+                if m(i, j) {
+                    v.push((i, j));
+                }
+            }
+        }
+        v
+    };
+    let foot = core::array::from_fn(|leg| {
+        let mut v = Vec::new();
+        for i in 0..3 {
+            for j in 0..NT {
+                if mf[leg][i][j] {
+                    v.push((i, j));
+                }
+            }
+        }
+        v
+    });
+    Masks {
+        x0: list(&|i, j| mx0[i][j], NT),
+        u0: list(&|i, j| mu0[i][j], NU),
+        x1: list(&|i, j| mx1[i][j], NT),
+        u1: list(&|i, j| mu1[i][j], NU),
+        foot,
+    }
+}

@@ -1,0 +1,292 @@
+//! Settings of the transcription, the SCP loop and the MPC, each with `Default` and `validate()`.
+
+use crate::error::{check_range, CollocError};
+use crate::gait::GaitSchedule;
+
+/// Cost weights. Every term is integrated over time (trapezoidal knot weights, unit 1/s), so the
+/// cost does not scale with the number of knots.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Weights {
+    /// COM position error along the slope and across it (1/(m²·s)). Default 20.
+    pub position_xy: f64,
+    /// COM height error (1/(m²·s)). Default 400.
+    pub height: f64,
+    /// Body velocity error, S frame (s/m²·1/s). Default 40.
+    pub velocity: f64,
+    /// Attitude error `‖log(R_refᵀ R)‖²` (1/(rad²·s)). Default 100.
+    pub attitude: f64,
+    /// Body rate ω (1/(rad²·s)). Default 2.
+    pub omega: f64,
+    /// Leg posture error to the nominal (φ, γ, r) (per rad² or m², per s). Default 1.
+    pub posture: f64,
+    /// Joint rates q̇_L. Default 0.01.
+    pub joint_rate: f64,
+    /// Joint accelerations u_L. Default 1e-5.
+    pub joint_accel: f64,
+    /// Normal GRF component (1/(N²·s)). Default 1e-4.
+    pub grf_normal: f64,
+    /// Tangential GRF components (1/(N²·s)); larger than the normal one keeps feet off the cone
+    /// edge and lets thrust take a share of the slope-parallel load. Default 2e-3.
+    pub grf_tangential: f64,
+    /// Thrust components (1/(N²·s)): thrust is the expensive resource. Default 1e-2.
+    pub thrust: f64,
+    /// Exact L1 penalty λ on virtual control of defects and foot constraints. Default 1e3.
+    pub virtual_control: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self {
+            position_xy: 20.0,
+            height: 400.0,
+            velocity: 40.0,
+            attitude: 100.0,
+            omega: 2.0,
+            posture: 1.0,
+            joint_rate: 0.01,
+            joint_accel: 1e-5,
+            grf_normal: 1e-4,
+            grf_tangential: 2e-3,
+            thrust: 1e-2,
+            virtual_control: 1e3,
+        }
+    }
+}
+
+/// Body and leg reference (DESIGN §5).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Reference {
+    /// Body speed up the slope (m/s). Default 0.15.
+    pub speed: f64,
+    /// COM height above the slope (m). Default 0.2585.
+    pub height: f64,
+    /// Nominal leg posture (φ rad, γ rad, r m). Default (0, 0, 0.30).
+    pub posture: [f64; 3],
+}
+
+impl Default for Reference {
+    fn default() -> Self {
+        Self { speed: 0.15, height: 0.2585, posture: [0.0, 0.0, 0.30] }
+    }
+}
+
+/// The horizon and constraint data of one transcription.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProblemSettings {
+    /// Number of knots N (≥ 2). Default 17 (one trot period with 16 intervals).
+    pub knots: usize,
+    /// Knot intervals per gait period; the step is `h = period / intervals_per_period` (s).
+    /// Default 16.
+    pub intervals_per_period: usize,
+    /// Planning friction coefficient μ_plan (> 0). Default 0.7.
+    pub mu: f64,
+    /// Thrust bound ‖u_T‖ ≤ T_max (N, ≥ 0; 0 disables thrust). Default 78.48.
+    pub thrust_max: f64,
+    /// Upper bound on each normal force (N). Default 150.
+    pub grf_max: f64,
+    /// Require the body velocity at the last knot to equal the reference (virtual-control
+    /// penalised like the defects). Off by default (DESIGN §5: no terminal constraint); with it on,
+    /// a plan must actually climb, so that a slope steeper than atan(μ) without thrust is
+    /// infeasible instead of a plan that slides back. Default false.
+    pub terminal_velocity: bool,
+    /// Gait schedule.
+    pub gait: GaitSchedule,
+    /// Body and leg reference.
+    pub reference: Reference,
+    /// Cost weights.
+    pub weights: Weights,
+}
+
+impl Default for ProblemSettings {
+    fn default() -> Self {
+        Self {
+            knots: 17,
+            intervals_per_period: 16,
+            mu: 0.7,
+            thrust_max: 78.48,
+            grf_max: 150.0,
+            terminal_velocity: false,
+            gait: GaitSchedule::trot(),
+            reference: Reference::default(),
+            weights: Weights::default(),
+        }
+    }
+}
+
+impl ProblemSettings {
+    /// Knot step `h` (s).
+    pub fn h(&self) -> f64 {
+        self.gait.period / self.intervals_per_period as f64
+    }
+
+    /// Validates every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), CollocError> {
+        check_range("knots", self.knots as f64, self.knots >= 2, ">= 2")?;
+        check_range(
+            "intervals_per_period",
+            self.intervals_per_period as f64,
+            self.intervals_per_period >= 1,
+            ">= 1",
+        )?;
+        check_range("h", self.h(), self.h() > 0.0, "> 0 s")?;
+        check_range("mu", self.mu, self.mu > 0.0, "> 0")?;
+        check_range("thrust_max", self.thrust_max, self.thrust_max >= 0.0, ">= 0 N")?;
+        check_range("grf_max", self.grf_max, self.grf_max > 0.0, "> 0 N")?;
+        check_range("reference.height", self.reference.height, self.reference.height > 0.0, "> 0 m")?;
+        check_range(
+            "reference.speed",
+            self.reference.speed,
+            self.reference.speed.abs() < 5.0,
+            "|v| < 5 m/s",
+        )?;
+        let w = &self.weights;
+        let ws = [
+            ("weights.position_xy", w.position_xy),
+            ("weights.height", w.height),
+            ("weights.velocity", w.velocity),
+            ("weights.attitude", w.attitude),
+            ("weights.omega", w.omega),
+            ("weights.posture", w.posture),
+            ("weights.joint_rate", w.joint_rate),
+            ("weights.joint_accel", w.joint_accel),
+            ("weights.grf_normal", w.grf_normal),
+            ("weights.grf_tangential", w.grf_tangential),
+            ("weights.thrust", w.thrust),
+        ];
+        for (f, v) in ws {
+            check_range(f, v, v >= 0.0, ">= 0")?;
+        }
+        check_range("weights.virtual_control", w.virtual_control, w.virtual_control > 0.0, "> 0")?;
+        self.gait.validate(self.intervals_per_period)
+    }
+}
+
+/// SCvx loop settings (Mao, Szmuk, Açıkmeşe 2018).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScpSettings {
+    /// Maximum SCP iterations (QP solves). Default 60.
+    pub max_iterations: usize,
+    /// Converged when the max nonlinear defect (paper form, every state entry) and the max foot
+    /// constraint error are at most this. Default 1e-6.
+    pub defect_tol: f64,
+    /// …and the max virtual control |ν| is at most this. Default 1e-8.
+    pub virtual_tol: f64,
+    /// …and the predicted reduction of the penalised cost is at most `opt_tol · max(1, J)`.
+    /// Default 1e-6.
+    pub opt_tol: f64,
+    /// Initial trust radius (scaled ∞-norm of the step). Default 1.
+    pub trust_init: f64,
+    /// Smallest trust radius before giving up. Default 1e-6.
+    pub trust_min: f64,
+    /// Largest trust radius. Default 10.
+    pub trust_max: f64,
+    /// Reject the step if ρ < rho0. Default 0.
+    pub rho0: f64,
+    /// Shrink the radius if ρ < rho1. Default 0.25.
+    pub rho1: f64,
+    /// Grow the radius if ρ ≥ rho2. Default 0.7.
+    pub rho2: f64,
+    /// Shrink factor (< 1). Default 0.5.
+    pub shrink: f64,
+    /// Grow factor (> 1). Default 2.
+    pub grow: f64,
+    /// Clarabel iteration cap per QP. Default 60.
+    pub qp_max_iter: u32,
+    /// Clarabel feasibility / gap tolerance. Default 1e-9.
+    pub qp_tol: f64,
+    /// Second-order correction step when ρ < ρ2 (cures the Maratos effect of the L1 merit; one
+    /// extra QP solve with the same matrix). Default true.
+    pub second_order_correction: bool,
+    /// Clarabel iterative refinement of KKT solves. Default true.
+    pub qp_refinement: bool,
+}
+
+impl Default for ScpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 60,
+            defect_tol: 1e-6,
+            virtual_tol: 1e-8,
+            opt_tol: 1e-6,
+            trust_init: 1.0,
+            trust_min: 1e-6,
+            trust_max: 10.0,
+            rho0: 0.0,
+            rho1: 0.25,
+            rho2: 0.7,
+            shrink: 0.5,
+            grow: 2.0,
+            qp_max_iter: 60,
+            qp_tol: 1e-9,
+            second_order_correction: true,
+            qp_refinement: true,
+        }
+    }
+}
+
+impl ScpSettings {
+    /// Validates every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), CollocError> {
+        check_range("scp.max_iterations", self.max_iterations as f64, self.max_iterations >= 1, ">= 1")?;
+        check_range("scp.defect_tol", self.defect_tol, self.defect_tol > 0.0, "> 0")?;
+        check_range("scp.virtual_tol", self.virtual_tol, self.virtual_tol > 0.0, "> 0")?;
+        check_range("scp.opt_tol", self.opt_tol, self.opt_tol > 0.0, "> 0")?;
+        check_range("scp.trust_min", self.trust_min, self.trust_min > 0.0, "> 0")?;
+        check_range(
+            "scp.trust_init",
+            self.trust_init,
+            self.trust_init >= self.trust_min && self.trust_init <= self.trust_max,
+            "[trust_min, trust_max]",
+        )?;
+        check_range(
+            "scp.rho1",
+            self.rho1,
+            self.rho0 <= self.rho1 && self.rho1 <= self.rho2 && self.rho2 < 1.0,
+            "rho0 <= rho1 <= rho2 < 1",
+        )?;
+        check_range("scp.shrink", self.shrink, self.shrink > 0.0 && self.shrink < 1.0, "(0, 1)")?;
+        check_range("scp.grow", self.grow, self.grow >= 1.0, ">= 1")?;
+        check_range("scp.qp_max_iter", self.qp_max_iter as f64, self.qp_max_iter >= 1, ">= 1")?;
+        check_range("scp.qp_tol", self.qp_tol, self.qp_tol > 0.0, "> 0")
+    }
+}
+
+/// Receding-horizon settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MpcSettings {
+    /// Horizon shape and constraints. Default: 9 knots, 8 intervals per period (h = 62.5 ms),
+    /// i.e. one trot period.
+    pub problem: ProblemSettings,
+    /// SCP settings per tick; `max_iterations` is the per-tick cap. Default 1 iteration, no
+    /// second-order correction, Clarabel tolerance 1e-7 without iterative refinement.
+    pub scp: ScpSettings,
+}
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        Self {
+            problem: ProblemSettings { knots: 9, intervals_per_period: 8, ..ProblemSettings::default() },
+            scp: ScpSettings {
+                max_iterations: 1,
+                qp_max_iter: 30,
+                qp_tol: 1e-7,
+                second_order_correction: false,
+                qp_refinement: false,
+                ..ScpSettings::default()
+            },
+        }
+    }
+}
+
+impl MpcSettings {
+    /// Validates both parts.
+    pub fn validate(&self) -> Result<(), CollocError> {
+        self.problem.validate()?;
+        self.scp.validate()
+    }
+}

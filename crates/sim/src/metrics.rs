@@ -1,0 +1,201 @@
+//! Run metrics measured in the plant (DESIGN §7): friction-cone use of loaded contacts, foot slip
+//! per stance, peak joint torques, thrust used.
+use crate::plant::{Measurement, PlantInput};
+use hrom::N_LEGS;
+use nalgebra::Vector3;
+
+/// Smallest normal force for which the friction-cone use is computed (N). Lighter contacts are
+/// judged by slip instead.
+pub const MIN_NORMAL_FORCE: f64 = 0.5;
+
+/// Friction-cone use `‖f_t‖ / (μ f_n)` of a contact force `f` (S frame, z normal), or `None` if
+/// `f_n < MIN_NORMAL_FORCE` or `μ ≤ 0`.
+pub fn cone_use(f: &Vector3<f64>, mu: f64) -> Option<f64> {
+    if f.z >= MIN_NORMAL_FORCE && mu > 0.0 {
+        Some(f.x.hypot(f.y) / (mu * f.z))
+    } else {
+        None
+    }
+}
+
+/// One completed stance of one foot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StanceRecord {
+    /// Leg index.
+    pub leg: usize,
+    /// Touchdown time (s).
+    pub t_start: f64,
+    /// Lift-off time (s): the last step in contact.
+    pub t_end: f64,
+    /// Largest tangential (x, y of S) displacement of the foot from its touchdown point during the
+    /// stance (m).
+    pub max_slip: f64,
+    /// Tangential displacement at lift-off (m).
+    pub final_slip: f64,
+    /// Peak friction-cone use during the stance (–), over loaded samples only.
+    pub peak_cone_use: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct OpenStance {
+    t_start: f64,
+    t_last: f64,
+    touchdown: Vector3<f64>,
+    max_slip: f64,
+    last_slip: f64,
+    peak_cone_use: f64,
+    gap: usize,
+}
+
+/// Accumulates the metrics of a run, one [`Metrics::update`] per physics step.
+///
+/// A stance starts at the first step with contact and ends after `release_steps` consecutive steps
+/// without contact (so a one-step flicker of the solver's contact does not split a stance).
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    mu: f64,
+    release_steps: usize,
+    open: [Option<OpenStance>; N_LEGS],
+    /// Completed stances, in order of lift-off.
+    pub stances: Vec<StanceRecord>,
+    /// Peak friction-cone use per leg over the run (–).
+    pub peak_cone_use: [f64; N_LEGS],
+    /// Number of loaded contact samples with cone use > 1 (the foot was sliding).
+    pub cone_violations: usize,
+    /// Peak |τ| per leg and joint (frontal, sagittal, knee) of the applied torques (N·m).
+    pub peak_torque: [Vector3<f64>; N_LEGS],
+    /// Peak thrust magnitude (N).
+    pub peak_thrust: f64,
+    thrust_sum: f64,
+    samples: usize,
+}
+
+impl Metrics {
+    /// Metrics for friction coefficient `mu` (the plant's μ) and a stance release of
+    /// `release_steps` contact-free steps (≥ 1).
+    pub fn new(mu: f64, release_steps: usize) -> Self {
+        Self {
+            mu,
+            release_steps: release_steps.max(1),
+            open: [None; N_LEGS],
+            stances: Vec::new(),
+            peak_cone_use: [0.0; N_LEGS],
+            cone_violations: 0,
+            peak_torque: [Vector3::zeros(); N_LEGS],
+            peak_thrust: 0.0,
+            thrust_sum: 0.0,
+            samples: 0,
+        }
+    }
+
+    /// Adds one step: `m` the measurement after the step, `applied` the input that was applied.
+    pub fn update(&mut self, m: &Measurement, applied: &PlantInput) {
+        self.samples += 1;
+        let thrust = applied.thrust.norm();
+        self.thrust_sum += thrust;
+        self.peak_thrust = self.peak_thrust.max(thrust);
+        for leg in 0..N_LEGS {
+            self.peak_torque[leg] =
+                self.peak_torque[leg].zip_map(&applied.torque[leg], |a, b| a.max(b.abs()));
+            let foot = &m.feet[leg];
+            let cu = cone_use(&foot.force, self.mu);
+            if let Some(c) = cu {
+                self.peak_cone_use[leg] = self.peak_cone_use[leg].max(c);
+                if c > 1.0 + 1e-9 {
+                    self.cone_violations += 1;
+                }
+            }
+            if foot.contact {
+                let s = self.open[leg].get_or_insert(OpenStance {
+                    t_start: m.t,
+                    touchdown: foot.position,
+                    ..Default::default()
+                });
+                let dp = foot.position - s.touchdown;
+                s.last_slip = dp.x.hypot(dp.y);
+                s.max_slip = s.max_slip.max(s.last_slip);
+                s.peak_cone_use = s.peak_cone_use.max(cu.unwrap_or(0.0));
+                s.t_last = m.t;
+                s.gap = 0;
+            } else if let Some(s) = self.open[leg].as_mut() {
+                s.gap += 1;
+                if s.gap >= self.release_steps {
+                    let s = *s;
+                    self.open[leg] = None;
+                    self.close(leg, &s);
+                }
+            }
+        }
+    }
+
+    fn close(&mut self, leg: usize, s: &OpenStance) {
+        self.stances.push(StanceRecord {
+            leg,
+            t_start: s.t_start,
+            t_end: s.t_last,
+            max_slip: s.max_slip,
+            final_slip: s.last_slip,
+            peak_cone_use: s.peak_cone_use,
+        });
+    }
+
+    /// Closes the stances still open (call at the end of a run).
+    pub fn finish(&mut self) {
+        for leg in 0..N_LEGS {
+            if let Some(s) = self.open[leg].take() {
+                self.close(leg, &s);
+            }
+        }
+    }
+
+    /// Largest slip of any stance so far, open stances included (m).
+    pub fn max_slip(&self) -> f64 {
+        let closed = self.stances.iter().map(|s| s.max_slip);
+        let open = self.open.iter().flatten().map(|s| s.max_slip);
+        closed.chain(open).fold(0.0, f64::max)
+    }
+
+    /// Mean thrust magnitude over the steps (N).
+    pub fn mean_thrust(&self) -> f64 {
+        if self.samples == 0 {
+            0.0
+        } else {
+            self.thrust_sum / self.samples as f64
+        }
+    }
+
+    /// Largest applied |τ| over every joint (N·m).
+    pub fn peak_torque_overall(&self) -> f64 {
+        self.peak_torque.iter().map(|t| t.amax()).fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cone_use_ignores_light_contacts() {
+        assert_eq!(cone_use(&Vector3::new(1.0, 0.0, 0.4), 1.0), None);
+        let c = cone_use(&Vector3::new(3.0, 4.0, 10.0), 1.0).unwrap();
+        assert!((c - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn slip_is_tangential_displacement_during_contact() {
+        let mut mt = Metrics::new(1.0, 2);
+        let mut m = Measurement::default();
+        let u = PlantInput::default();
+        m.feet[0].contact = true;
+        m.feet[0].position = Vector3::new(0.0, 0.0, 0.015);
+        mt.update(&m, &u);
+        m.feet[0].position = Vector3::new(0.003, 0.004, 0.02);
+        mt.update(&m, &u);
+        m.feet[0].contact = false;
+        m.feet[0].position = Vector3::new(1.0, 0.0, 0.1);
+        mt.update(&m, &u);
+        mt.update(&m, &u);
+        assert_eq!(mt.stances.len(), 1);
+        assert!((mt.stances[0].max_slip - 0.005).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,672 @@
+//! The Rapier-3D Husky plant: 13 bodies (torso; per leg a hip link, thigh and shin), 18 DOF
+//! (6 torso + 12 revolute), one reduced-coordinate multibody, spherical feet on the slope.
+//!
+//! ## Model
+//! - Torso: the multibody root (free joint). Its rigid-body frame is the body frame b of DESIGN §2,
+//!   origin at the torso COM, so the Rapier pose of the torso is `(R, p_b)` directly. Mass
+//!   `torso_mass`, inertia diag `Params::inertia`. A cuboid collider (no mass) at the torso's
+//!   geometric centre touches the ground only if the robot falls (`Measurement::torso_contact`).
+//! - Per leg: frontal hip joint about body x at the hip `l_h,i` (torso → hip link), sagittal hip
+//!   joint about the hip link's y at the same point (hip link → thigh), knee about the thigh's y at
+//!   the thigh end (thigh → shin). Hip link: point-like mass at the hip; thigh and shin: uniform
+//!   rods. The foot is a ball collider (no mass) centred at the shin end.
+//! - Only the feet and the torso collide, and only with the ground ([`crate::slope`]); multibody
+//!   self-contacts are off. Rapier's default joint damping (0.1 on angular DOFs) is set to zero,
+//!   so the joints are ideal.
+//!
+//! ## Exact joint torques
+//! Rapier has no generalized-force input for multibody joints, so a joint torque τ about the
+//! joint axis `a` (world frame) is applied as a pure torque pair: `+τ a` on the child link and
+//! `−τ a` on the parent link. Rapier maps link wrenches to generalized forces with the link body
+//! Jacobians (`Q = Σ_links Jᵀ w`). A pure torque has no linear part; the child's angular Jacobian
+//! equals the parent's plus `a` in the joint's own column, so the pair produces exactly `τ` on that
+//! joint's DOF and zero on every other DOF (torso included). No motors are used (they would be
+//! velocity-level constraints with an unknown force). `tests/torque.rs` checks the static holding
+//! torques of hanging legs against the analytic gravity torques.
+//!
+//! ## Thrust
+//! A force on the torso at its COM, in S, cleared and re-applied every step, clamped to
+//! `‖T‖ ≤ thrust_max` (direction kept).
+#![allow(non_snake_case)]
+
+use crate::config::PlantConfig;
+use crate::error::{check_finite, SimError};
+use crate::noise::Gaussian;
+use crate::projection::{project_to_hrom, LegGeometry, TorsoState};
+use crate::slope::{self, to_na, to_rp};
+use hrom::{Params, State, N_LEGS};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude as rp;
+
+/// Number of rigid bodies of the robot.
+pub const N_BODIES: usize = 13;
+/// Number of degrees of freedom of the robot (6 torso + 12 joints).
+pub const N_DOF: usize = 18;
+/// Number of actuated joints (3 per leg: frontal, sagittal, knee).
+pub const N_JOINTS: usize = 12;
+
+/// Per-leg joint vectors `(frontal, sagittal, knee)` (rad, rad/s or N·m), legs 0 FR, 1 FL, 2 HR, 3 HL.
+pub type LegJoints = [Vector3<f64>; N_LEGS];
+
+/// Half extents of the torso collision box (m). The torso box is an assumption (not published).
+pub const TORSO_HALF_EXTENTS: [f64; 3] = [0.23, 0.09, 0.05];
+/// Radius used for the rotational inertia of the thigh and shin rods and of the hip link (m).
+const LINK_RADIUS: f64 = 0.01;
+/// Radius of the (sphere-like) hip link for its inertia (m).
+const HIP_LINK_RADIUS: f64 = 0.03;
+
+/// What the plant applies during one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantInput {
+    /// Joint torques per leg `(frontal, sagittal, knee)` (N·m); clamped to ±`torque_max`.
+    pub torque: LegJoints,
+    /// Thrust force on the torso at its COM, S frame (N); clamped to ‖T‖ ≤ `thrust_max`.
+    pub thrust: Vector3<f64>,
+}
+
+impl Default for PlantInput {
+    fn default() -> Self {
+        Self { torque: [Vector3::zeros(); N_LEGS], thrust: Vector3::zeros() }
+    }
+}
+
+impl PlantInput {
+    /// Errors with [`SimError::NonFiniteCommand`] if any torque or thrust entry is NaN or infinite.
+    pub fn check_finite(&self) -> Result<(), SimError> {
+        for t in &self.torque {
+            check_finite("torque", t.as_slice())?;
+        }
+        check_finite("thrust", self.thrust.as_slice())
+    }
+
+    /// The input clamped to the limits: every joint torque to `[−torque_max, torque_max]`, the
+    /// thrust to `‖T‖ ≤ thrust_max` (scaled, direction kept).
+    pub fn clamped(&self, torque_max: f64, thrust_max: f64) -> Self {
+        let torque = self.torque.map(|t| t.map(|v| v.clamp(-torque_max, torque_max)));
+        let n = self.thrust.norm();
+        let thrust = if n > thrust_max { self.thrust * (thrust_max / n) } else { self.thrust };
+        Self { torque, thrust }
+    }
+}
+
+/// One foot as sensed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootState {
+    /// Foot point (ball centre) in S (m).
+    pub position: Vector3<f64>,
+    /// Foot point velocity in S (m/s).
+    pub velocity: Vector3<f64>,
+    /// Contact point of the ball with the slope plane, S (m): `position − (0, 0, foot_radius)`.
+    /// This is where the contact force acts (use it for moment balances).
+    pub contact_point: Vector3<f64>,
+    /// Contact force the ground applied on the foot during the last step, S frame (N), from the
+    /// solver's impulses / dt.
+    pub force: Vector3<f64>,
+    /// Normal component `f_n = force · z` (N; ≥ 0 from the solver).
+    pub normal_force: f64,
+    /// Tangential component `(f_x, f_y, 0)` in S (N).
+    pub tangential_force: Vector3<f64>,
+    /// Whether the solver applied a positive normal impulse on the foot in the last step.
+    pub contact: bool,
+}
+
+impl Default for FootState {
+    fn default() -> Self {
+        Self {
+            position: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            contact_point: Vector3::zeros(),
+            force: Vector3::zeros(),
+            normal_force: 0.0,
+            tangential_force: Vector3::zeros(),
+            contact: false,
+        }
+    }
+}
+
+impl FootState {
+    fn set_force(&mut self, f: Vector3<f64>) {
+        self.force = f;
+        self.normal_force = f.z;
+        self.tangential_force = Vector3::new(f.x, f.y, 0.0);
+    }
+}
+
+/// A plant measurement: the true state ([`Plant::measurement`]) or the sensed one with noise
+/// ([`Plant::sense`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Simulation time (s).
+    pub t: f64,
+    /// Torso attitude `R` (body → S).
+    pub rotation: Matrix3<f64>,
+    /// Torso COM position in S (m).
+    pub position: Vector3<f64>,
+    /// Torso angular velocity, body frame (rad/s).
+    pub omega: Vector3<f64>,
+    /// Torso COM velocity in S (m/s).
+    pub velocity: Vector3<f64>,
+    /// Joint angles per leg `(frontal, sagittal, knee)` (rad).
+    pub q: LegJoints,
+    /// Joint rates per leg (rad/s).
+    pub qd: LegJoints,
+    /// Feet, legs 0 FR, 1 FL, 2 HR, 3 HL.
+    pub feet: [FootState; N_LEGS],
+    /// Whether the torso box touched the ground in the last step (a fall).
+    pub torso_contact: bool,
+}
+
+impl Default for Measurement {
+    fn default() -> Self {
+        Self {
+            t: 0.0,
+            rotation: Matrix3::identity(),
+            position: Vector3::zeros(),
+            omega: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            q: [Vector3::zeros(); N_LEGS],
+            qd: [Vector3::zeros(); N_LEGS],
+            feet: [FootState::default(); N_LEGS],
+            torso_contact: false,
+        }
+    }
+}
+
+impl Measurement {
+    /// Sum of the feet's normal forces (N).
+    pub fn total_normal_force(&self) -> f64 {
+        self.feet.iter().map(|f| f.normal_force).sum()
+    }
+
+    /// Sum of the feet's contact forces, S frame (N).
+    pub fn total_force(&self) -> Vector3<f64> {
+        self.feet.iter().map(|f| f.force).sum()
+    }
+
+    /// Projection to the HROM state (DESIGN §6): legs from the foot relative to the hip via HROM's
+    /// IK, leg rates through the leg Jacobians, torso pose and twist directly.
+    pub fn hrom_state(&self, geom: &LegGeometry, x: &mut State) -> Result<(), SimError> {
+        let torso = TorsoState {
+            rotation: &self.rotation,
+            position: &self.position,
+            omega: &self.omega,
+            velocity: &self.velocity,
+        };
+        project_to_hrom(geom, &torso, &self.q, &self.qd, x)
+    }
+}
+
+/// Pose of one rigid body of the robot, S frame (for logs and visualisation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyPose {
+    /// Origin of the body's frame in S (m): torso COM, hip point, hip point, knee.
+    pub position: Vector3<f64>,
+    /// Attitude (body → S).
+    pub rotation: Matrix3<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct LegBodies {
+    hip: rp::RigidBodyHandle,
+    thigh: rp::RigidBodyHandle,
+    shin: rp::RigidBodyHandle,
+    /// Frontal, sagittal, knee joint (the handle of each joint's child link).
+    joints: [rp::MultibodyJointHandle; 3],
+    foot: rp::ColliderHandle,
+}
+
+/// The Rapier Husky plant. See the module docs for the model.
+pub struct Plant {
+    config: PlantConfig,
+    params: Params,
+    geom: LegGeometry,
+    slope: f64,
+    g_s: Vector3<f64>,
+    world: rp::PhysicsWorld,
+    torso: rp::RigidBodyHandle,
+    torso_collider: rp::ColliderHandle,
+    ground: rp::ColliderHandle,
+    legs: [LegBodies; N_LEGS],
+    time: f64,
+    steps: u64,
+    applied: PlantInput,
+    truth: Measurement,
+    noise: Gaussian,
+}
+
+fn quat_to_matrix(q: &rp::Rotation) -> Matrix3<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new(q.w, q.x, q.y, q.z)).to_rotation_matrix().into_inner()
+}
+
+fn matrix_to_quat(r: &Matrix3<f64>) -> rp::Rotation {
+    let q = UnitQuaternion::from_matrix(r);
+    rp::Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize()
+}
+
+fn rod_inertia(m: f64, len: f64) -> rp::Vector {
+    let t = m * (len * len / 12.0 + LINK_RADIUS * LINK_RADIUS / 4.0);
+    rp::Vector::new(t, t, 0.5 * m * LINK_RADIUS * LINK_RADIUS)
+}
+
+impl Plant {
+    /// Builds the plant of `config`, standing in `config.initial` with zero velocity.
+    ///
+    /// Allocates the Rapier world (13 bodies, 6 colliders, one multibody); stepping it afterwards
+    /// reuses Rapier's buffers.
+    pub fn new(config: PlantConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let params = config.params();
+        let geom = LegGeometry::from_params(&params);
+        let slope = config.slope_rad();
+        let g_s = slope::gravity_s(config.gravity, slope);
+        let (mut world, ground) = slope::new_world(&config);
+        let mu = config.mu;
+
+        // Initial posture: every leg at the HROM coordinates of `initial.leg`, torso level, feet on
+        // the slope (ball centres at z = foot_radius), plus `drop`.
+        let leg_h = Vector3::from(config.initial.leg);
+        let (q0, _) = geom.hrom_to_joints(&leg_h, &Vector3::zeros())?;
+        let d0 = geom.foot_from_hip(&q0);
+        let z0 = config.foot_radius - (params.hip_offset[0].z + d0.z) + config.initial.drop;
+        let p0 = Vector3::new(config.initial.x, 0.0, z0);
+
+        let torso_builder =
+            if config.fixed_base { rp::RigidBodyBuilder::fixed() } else { rp::RigidBodyBuilder::dynamic() };
+        let inertia = params.inertia;
+        let torso = world.insert_body(
+            torso_builder
+                .translation(to_rp(&p0))
+                .additional_mass_properties(rp::MassProperties::new(
+                    rp::Vector::ZERO,
+                    params.torso_mass,
+                    to_rp(&inertia),
+                ))
+                .can_sleep(false),
+        );
+        let centre = -params.com_offset;
+        let h = TORSO_HALF_EXTENTS;
+        let torso_collider = world.insert_collider(
+            slope::contact_material(rp::ColliderBuilder::cuboid(h[0], h[1], h[2]), mu)
+                .translation(to_rp(&centre)),
+            Some(torso),
+        );
+
+        let [m_hip, m_thigh, m_shin] = params.link_mass;
+        let (l1, l2) = (geom.thigh, geom.shin);
+        let jr = config.joint_ranges;
+        let mut legs = Vec::with_capacity(N_LEGS);
+        for leg in 0..N_LEGS {
+            let hip_b = params.hip_offset[leg];
+            let hip_s = p0 + hip_b;
+            let dynamic = || rp::RigidBodyBuilder::dynamic().can_sleep(false);
+            let i_hip = 0.4 * m_hip * HIP_LINK_RADIUS * HIP_LINK_RADIUS;
+            let hip = world.insert_body(dynamic().translation(to_rp(&hip_s)).additional_mass_properties(
+                rp::MassProperties::new(rp::Vector::ZERO, m_hip, rp::Vector::splat(i_hip)),
+            ));
+            let thigh = world.insert_body(dynamic().translation(to_rp(&hip_s)).additional_mass_properties(
+                rp::MassProperties::new(
+                    rp::Vector::new(0.0, 0.0, -0.5 * l1),
+                    m_thigh,
+                    rod_inertia(m_thigh, l1),
+                ),
+            ));
+            let knee_s = hip_s - Vector3::new(0.0, 0.0, l1);
+            let shin = world.insert_body(dynamic().translation(to_rp(&knee_s)).additional_mass_properties(
+                rp::MassProperties::new(
+                    rp::Vector::new(0.0, 0.0, -0.5 * l2),
+                    m_shin,
+                    rod_inertia(m_shin, l2),
+                ),
+            ));
+            let foot = world.insert_collider(
+                slope::contact_material(rp::ColliderBuilder::ball(config.foot_radius), mu)
+                    .translation(rp::Vector::new(0.0, 0.0, -l2)),
+                Some(shin),
+            );
+            let frontal = rp::RevoluteJointBuilder::new(rp::Vector::X)
+                .local_anchor1(to_rp(&hip_b))
+                .local_anchor2(rp::Vector::ZERO)
+                .limits(jr.frontal)
+                .contacts_enabled(false);
+            let sagittal = rp::RevoluteJointBuilder::new(rp::Vector::Y)
+                .local_anchor1(rp::Vector::ZERO)
+                .local_anchor2(rp::Vector::ZERO)
+                .limits(jr.sagittal)
+                .contacts_enabled(false);
+            let knee = rp::RevoluteJointBuilder::new(rp::Vector::Y)
+                .local_anchor1(rp::Vector::new(0.0, 0.0, -l1))
+                .local_anchor2(rp::Vector::ZERO)
+                .limits(jr.knee)
+                .contacts_enabled(false);
+            let mb = &mut world.multibody_joints;
+            let j0 = mb.insert(torso, hip, frontal, true);
+            let j1 = mb.insert(hip, thigh, sagittal, true);
+            let j2 = mb.insert(thigh, shin, knee, true);
+            let (Some(j0), Some(j1), Some(j2)) = (j0, j1, j2) else {
+                return Err(SimError::LegMapping { leg, reason: "Rapier refused a multibody joint" });
+            };
+            legs.push(LegBodies { hip, thigh, shin, joints: [j0, j1, j2], foot });
+        }
+        let legs: [LegBodies; N_LEGS] = [legs[0], legs[1], legs[2], legs[3]];
+
+        let mut plant = Self {
+            noise: Gaussian::new(config.noise.seed),
+            config,
+            params,
+            geom,
+            slope,
+            g_s,
+            world,
+            torso,
+            torso_collider,
+            ground,
+            legs,
+            time: 0.0,
+            steps: 0,
+            applied: PlantInput::default(),
+            truth: Measurement::default(),
+        };
+        {
+            let (mb, _) = plant.multibody_mut();
+            mb.damping_mut().fill(0.0);
+            mb.set_self_contacts_enabled(false);
+        }
+        plant.set_posture(&Matrix3::identity(), &p0, &[q0; N_LEGS])?;
+        Ok(plant)
+    }
+
+    fn multibody_mut(&mut self) -> (&mut rp::Multibody, &mut rp::RigidBodySet) {
+        let h = self.legs[0].joints[0];
+        let (mb, _) = self.world.multibody_joints.get_mut(h).expect("robot multibody exists");
+        (mb, &mut self.world.bodies)
+    }
+
+    /// Puts the robot at rest in the given posture: torso attitude `R` and COM position `p` (S),
+    /// plant joint angles per leg. Clears velocities (joint and torso) and the last contact forces.
+    pub fn set_posture(
+        &mut self,
+        rotation: &Matrix3<f64>,
+        position: &Vector3<f64>,
+        q: &LegJoints,
+    ) -> Result<(), SimError> {
+        check_finite("posture.rotation", rotation.as_slice())?;
+        check_finite("posture.position", position.as_slice())?;
+        for qi in q {
+            check_finite("posture.q", qi.as_slice())?;
+        }
+        let pose = rp::Pose::from_parts(to_rp(position), matrix_to_quat(rotation));
+        if let Some(rb) = self.world.bodies.get_mut(self.torso) {
+            rb.set_position(pose, true);
+            rb.set_linvel(rp::Vector::ZERO, true);
+            rb.set_angvel(rp::Vector::ZERO, true);
+        }
+        let legs = self.legs;
+        let mut targets = Vec::with_capacity(N_JOINTS);
+        for (leg, lb) in legs.iter().enumerate() {
+            for (j, h) in lb.joints.iter().enumerate() {
+                if let Some((mb, id)) = self.world.multibody_joints.get(*h) {
+                    if let Some(link) = mb.link(id) {
+                        targets.push((link.assembly_id(), q[leg][j] - link.joint().coords()[3]));
+                    }
+                }
+            }
+        }
+        let (mb, bodies) = self.multibody_mut();
+        let mut disp = vec![0.0; mb.ndofs()];
+        for (i, v) in targets {
+            disp[i] = v;
+        }
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut().fill(0.0);
+        mb.forward_kinematics(bodies, true);
+        mb.update_rigid_bodies(bodies, true);
+        for lb in legs {
+            for b in [lb.hip, lb.thigh, lb.shin] {
+                if let Some(rb) = bodies.get_mut(b) {
+                    rb.set_linvel(rp::Vector::ZERO, true);
+                    rb.set_angvel(rp::Vector::ZERO, true);
+                }
+            }
+        }
+        self.truth = self.read_truth(false);
+        Ok(())
+    }
+
+    /// Advances the physics by one step `dt` with `input` (clamped to the limits first; the clamped
+    /// value is [`Plant::applied`]). NaN/∞ in the input → [`SimError::NonFiniteCommand`] and the
+    /// plant is left untouched.
+    pub fn step(&mut self, input: &PlantInput) -> Result<(), SimError> {
+        input.check_finite()?;
+        let u = input.clamped(self.config.torque_max, self.config.thrust_max);
+        self.apply(&u);
+        self.world.step();
+        self.steps += 1;
+        self.time = self.steps as f64 * self.config.dt;
+        self.applied = u;
+        self.truth = self.read_truth(true);
+        let m = &self.truth;
+        let finite = m.position.iter().chain(m.velocity.iter()).chain(m.omega.iter()).all(|v| v.is_finite())
+            && m.q.iter().chain(m.qd.iter()).all(|v| v.iter().all(|x| x.is_finite()));
+        if finite {
+            Ok(())
+        } else {
+            Err(SimError::NonFiniteState { t: self.time })
+        }
+    }
+
+    fn apply(&mut self, u: &PlantInput) {
+        let bodies = &mut self.world.bodies;
+        let rot = |b: &rp::RigidBodySet, h: rp::RigidBodyHandle| {
+            b.get(h).map(|rb| *rb.rotation()).unwrap_or_default()
+        };
+        for h in core::iter::once(self.torso).chain(self.legs.iter().flat_map(|l| [l.hip, l.thigh, l.shin])) {
+            if let Some(rb) = bodies.get_mut(h) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
+        if let Some(rb) = bodies.get_mut(self.torso) {
+            rb.add_force(to_rp(&u.thrust), true);
+        }
+        for (leg, lb) in self.legs.iter().enumerate() {
+            let axes = [
+                rot(bodies, self.torso) * rp::Vector::X,
+                rot(bodies, lb.hip) * rp::Vector::Y,
+                rot(bodies, lb.thigh) * rp::Vector::Y,
+            ];
+            let pairs = [(self.torso, lb.hip), (lb.hip, lb.thigh), (lb.thigh, lb.shin)];
+            for j in 0..3 {
+                let t = axes[j] * u.torque[leg][j];
+                let (parent, child) = pairs[j];
+                if let Some(rb) = bodies.get_mut(child) {
+                    rb.add_torque(t, true);
+                }
+                if let Some(rb) = bodies.get_mut(parent) {
+                    rb.add_torque(-t, true);
+                }
+            }
+        }
+    }
+
+    fn read_truth(&self, with_contacts: bool) -> Measurement {
+        let bodies = &self.world.bodies;
+        let mut m = Measurement { t: self.time, ..Default::default() };
+        if let Some(rb) = bodies.get(self.torso) {
+            m.rotation = quat_to_matrix(rb.rotation());
+            m.position = to_na(rb.translation());
+        }
+        // Velocities come from the multibody's generalized velocity (what the positions are
+        // integrated with); Rapier's per-body `linvel`/`angvel` of multibody links lag one step.
+        // The free root's first six DOFs are the torso COM velocity and angular velocity in S.
+        let mbs = &self.world.multibody_joints;
+        if !self.config.fixed_base {
+            if let Some((mb, _)) = mbs.get(self.legs[0].joints[0]) {
+                let v = mb.generalized_velocity();
+                if v.len() >= 6 {
+                    m.velocity = Vector3::new(v[0], v[1], v[2]);
+                    m.omega = m.rotation.transpose() * Vector3::new(v[3], v[4], v[5]);
+                }
+            }
+        }
+        for (leg, lb) in self.legs.iter().enumerate() {
+            for (j, h) in lb.joints.iter().enumerate() {
+                if let Some((mb, id)) = mbs.get(*h) {
+                    if let Some(link) = mb.link(id) {
+                        m.q[leg][j] = link.joint().coords()[3];
+                        m.qd[leg][j] = mb.joint_velocity(link)[0];
+                    }
+                }
+            }
+            let foot = &mut m.feet[leg];
+            if let Some(rb) = bodies.get(lb.shin) {
+                foot.position =
+                    to_na(rb.position().transform_point(rp::Vector::new(0.0, 0.0, -self.geom.shin)));
+            }
+            foot.contact_point = foot.position - Vector3::new(0.0, 0.0, self.config.foot_radius);
+            // Foot velocity from the generalized velocity: v_b + R (ω × l_i + J_p q̇).
+            let l = self.params.hip_offset[leg] + self.geom.foot_from_hip(&m.q[leg]);
+            foot.velocity =
+                m.velocity + m.rotation * (m.omega.cross(&l) + self.geom.jacobian(&m.q[leg]) * m.qd[leg]);
+            if with_contacts {
+                let (f, touching) = slope::contact_force(&self.world, self.ground, lb.foot, self.config.dt);
+                foot.set_force(f);
+                foot.contact = touching;
+            }
+        }
+        if with_contacts {
+            m.torso_contact =
+                slope::contact_force(&self.world, self.ground, self.torso_collider, self.config.dt).1;
+        }
+        m
+    }
+
+    /// The true state after the last step (contact forces of the last step).
+    pub fn measurement(&self) -> &Measurement {
+        &self.truth
+    }
+
+    /// The sensed state: [`Plant::measurement`] plus Gaussian noise of `config.noise` (attitude
+    /// noise as a body-frame rotation vector). Advances the noise generator; without noise it
+    /// returns the true state and draws nothing.
+    pub fn sense(&mut self) -> Measurement {
+        let mut m = self.truth;
+        let n = self.config.noise;
+        if !n.is_active() {
+            return m;
+        }
+        let g = &mut self.noise;
+        let mut v3 = |std: f64| Vector3::new(g.sample(std), g.sample(std), g.sample(std));
+        m.position += v3(n.position);
+        let dth = v3(n.attitude);
+        m.rotation *= UnitQuaternion::from_scaled_axis(dth).to_rotation_matrix().into_inner();
+        m.velocity += v3(n.velocity);
+        m.omega += v3(n.omega);
+        for leg in 0..N_LEGS {
+            m.q[leg] += v3(n.joint_angle);
+            m.qd[leg] += v3(n.joint_rate);
+            let f = m.feet[leg].force + v3(n.force);
+            m.feet[leg].set_force(f);
+        }
+        m
+    }
+
+    /// The HROM state of the true plant state ([`Measurement::hrom_state`]).
+    pub fn hrom_state(&self, x: &mut State) -> Result<(), SimError> {
+        self.truth.hrom_state(&self.geom, x)
+    }
+
+    /// Poses of the 13 bodies: torso, then per leg hip link, thigh, shin.
+    pub fn body_poses(&self) -> [BodyPose; N_BODIES] {
+        let mut out = [BodyPose { position: Vector3::zeros(), rotation: Matrix3::identity() }; N_BODIES];
+        let handles =
+            core::iter::once(self.torso).chain(self.legs.iter().flat_map(|l| [l.hip, l.thigh, l.shin]));
+        for (o, h) in out.iter_mut().zip(handles) {
+            if let Some(rb) = self.world.bodies.get(h) {
+                o.position = to_na(rb.translation());
+                o.rotation = quat_to_matrix(rb.rotation());
+            }
+        }
+        out
+    }
+
+    /// Total mass of the 13 bodies (kg): torso + 4 × (hip + thigh + shin).
+    pub fn total_mass(&self) -> f64 {
+        self.params.torso_mass + 4.0 * self.params.link_mass.iter().sum::<f64>()
+    }
+
+    /// Centre of mass of the whole robot (13 bodies) in S (m), from the body poses and the
+    /// configured link masses (hip link at the hip, thigh and shin at their midpoints).
+    pub fn com(&self) -> Vector3<f64> {
+        let poses = self.body_poses();
+        let [m_h, m_t, m_s] = self.params.link_mass;
+        let mut c = poses[0].position * self.params.torso_mass;
+        for leg in 0..N_LEGS {
+            let [hip, thigh, shin] = [&poses[1 + 3 * leg], &poses[2 + 3 * leg], &poses[3 + 3 * leg]];
+            c += hip.position * m_h;
+            c += (thigh.position + thigh.rotation * Vector3::new(0.0, 0.0, -0.5 * self.geom.thigh)) * m_t;
+            c += (shin.position + shin.rotation * Vector3::new(0.0, 0.0, -0.5 * self.geom.shin)) * m_s;
+        }
+        c / self.total_mass()
+    }
+
+    /// The last input actually applied (after clamping).
+    pub fn applied(&self) -> &PlantInput {
+        &self.applied
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Physics step (s).
+    pub fn dt(&self) -> f64 {
+        self.config.dt
+    }
+
+    /// Slope angle θ (rad).
+    pub fn slope(&self) -> f64 {
+        self.slope
+    }
+
+    /// Gravity in S (m/s²).
+    pub fn gravity_s(&self) -> Vector3<f64> {
+        self.g_s
+    }
+
+    /// The configuration the plant was built from.
+    pub fn config(&self) -> &PlantConfig {
+        &self.config
+    }
+
+    /// The HROM parameters the plant realises.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The leg geometry (thigh and shin lengths).
+    pub fn geometry(&self) -> &LegGeometry {
+        &self.geom
+    }
+
+    /// The robot's generalized velocity (Rapier multibody order: torso linear and angular velocity
+    /// in S, then the joints in insertion order) — for diagnostics.
+    pub fn generalized_velocity(&self) -> Vec<f64> {
+        let h = self.legs[0].joints[0];
+        self.world
+            .multibody_joints
+            .get(h)
+            .map(|(mb, _)| mb.generalized_velocity().iter().copied().collect())
+            .unwrap_or_default()
+    }
+
+    /// Read access to the Rapier world (for logging and tests).
+    pub fn world(&self) -> &rp::PhysicsWorld {
+        &self.world
+    }
+}

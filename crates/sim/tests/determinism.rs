@@ -1,0 +1,49 @@
+//! Determinism: two identical runs (noise on, same seed) give bit-identical trajectories.
+#![allow(clippy::needless_range_loop)] // legs are indexed in parallel arrays
+use nalgebra::Vector3;
+use sim::leg_control::static_grf;
+use sim::{DelayLine, LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput};
+
+fn run() -> Vec<u64> {
+    let mut cfg = PlantConfig { slope_deg: 20.0, ..Default::default() };
+    cfg.noise.seed = 3;
+    cfg.noise.joint_angle = 1e-3;
+    cfg.noise.force = 0.1;
+    let mut plant = Plant::new(cfg).unwrap();
+    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let q_ref = Vector3::new(0.0, 0.0, 0.30);
+    let mass = plant.total_mass();
+    let mut delay = DelayLine::new(1, PlanReference::default());
+    let mut u = PlantInput::default();
+    let mut bits = Vec::new();
+    for k in 0..1500 {
+        let m = plant.sense();
+        let feet = m.feet.map(|f| f.contact_point);
+        let grf = static_grf(mass, &m.position, &feet, [true; 4], &plant.gravity_s(), &Vector3::zeros());
+        let mut r = PlanReference::stand(&q_ref, &grf);
+        r.thrust = Vector3::new(3.0 * (k as f64 * 0.01).sin(), 0.0, 2.0);
+        let r = delay.push(r);
+        if k == 0 {
+            continue;
+        }
+        ctrl.compute(&m, &plant.gravity_s(), &r, &mut u).unwrap();
+        plant.step(&u).unwrap();
+        let t = plant.measurement();
+        bits.extend(t.position.iter().chain(t.velocity.iter()).chain(t.rotation.iter()).map(|v| v.to_bits()));
+        for leg in 0..4 {
+            bits.extend(
+                t.q[leg].iter().chain(t.qd[leg].iter()).chain(t.feet[leg].force.iter()).map(|v| v.to_bits()),
+            );
+        }
+    }
+    bits
+}
+
+#[test]
+fn identical_runs_are_bit_identical() {
+    let a = run();
+    let b = run();
+    assert_eq!(a.len(), b.len());
+    let first = a.iter().zip(&b).position(|(x, y)| x != y);
+    assert!(first.is_none(), "runs differ at entry {first:?}");
+}
