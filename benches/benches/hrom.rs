@@ -26,9 +26,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| m.jacobians(black_box(&x), black_box(&u), &mut a, &mut bu))
     });
     let mut ug = u;
-    c.bench_function("hrom/ground_model (4 feet)", |b| b.iter(|| apply_ground(&m.params, black_box(&x), &mut ug)));
+    c.bench_function("hrom/ground_model (4 feet)", |b| {
+        b.iter(|| apply_ground(&m.params, black_box(&x), &mut ug))
+    });
     let mut g = Box::new(SMatrix::<f64, 12, NX>::zeros());
-    c.bench_function("hrom/ground_jacobian (12x42)", |b| b.iter(|| ground_jacobian(&m.params, black_box(&x), &mut g)));
+    c.bench_function("hrom/ground_jacobian (12x42)", |b| {
+        b.iter(|| ground_jacobian(&m.params, black_box(&x), &mut g))
+    });
     let mut next = State::zeros();
     c.bench_function("hrom/rk4_step (SO(3), planned GRF)", |b| {
         b.iter(|| rk4_step(&m, black_box(&x), &u, 1e-3, Contact::FromInput, &mut next))

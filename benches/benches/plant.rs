@@ -2,8 +2,7 @@
 //! low-level leg controller, and the controller alone. Target: a step ≤ 50 µs (≥ 20× real time).
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
-use sim::leg_control::static_grf;
-use sim::{LegController, LegControllerConfig, Plant, PlantConfig, PlantInput, PlanReference};
+use sim::{LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput};
 use std::hint::black_box;
 
 fn standing(slope_deg: f64, solver_iterations: usize) -> (Plant, LegController) {
@@ -13,17 +12,11 @@ fn standing(slope_deg: f64, solver_iterations: usize) -> (Plant, LegController) 
     (plant, ctrl)
 }
 
-/// Reference that holds the standing posture: static GRF with thrust pushing into the slope so
-/// that the 45° stance stays inside the friction cone.
+/// Reference that holds the standing posture; thrust cancels the along-slope weight so that the
+/// 45° stance stays inside the friction cone.
 fn reference(plant: &Plant) -> PlanReference {
-    let m = plant.measurement();
-    let feet = m.feet.map(|f| f.contact_point);
-    let g = plant.gravity_s();
-    let thrust = Vector3::new(-g.x * plant.total_mass(), 0.0, 0.0);
-    let grf = static_grf(plant.total_mass(), &plant.com(), &feet, [true; 4], &g, &thrust);
-    let mut r = PlanReference::stand(&Vector3::new(0.0, 0.0, 0.30), &grf);
-    r.thrust = thrust;
-    r
+    let thrust = Vector3::new(-plant.gravity_s().x * plant.total_mass(), 0.0, 0.0);
+    PlanReference::standing(plant, &Vector3::new(0.0, 0.0, 0.30), &thrust)
 }
 
 fn bench(c: &mut Criterion) {

@@ -3,6 +3,8 @@
 //! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O), 2 bad input (config,
 //! flags, JSON), reported with the name of the offending field or path.
 mod model;
+mod plan;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -17,9 +19,17 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run the closed-loop WAIR climb (defaults: 45° slope, trot, 2 m) and log it.
+    Simulate(simulate::SimulateArgs),
+    /// Run closed-loop climbs over several slopes in parallel; table as stdout, CSV and JSON.
+    Sweep(simulate::SweepArgs),
+    /// Solve one open-loop trajectory optimisation from standing still.
+    Plan(plan::PlanArgs),
     /// Evaluate the reduced-order model HROM (f_ROM, feet, ground model, Jacobians) from JSON.
     #[command(subcommand)]
     Model(model::ModelCommand),
+    /// Print or check scenario configuration.
+    Config(simulate::ConfigArgs),
 }
 
 /// An error caused by the user's input: exit code 2.
@@ -30,7 +40,11 @@ pub struct InputError(pub String);
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Simulate(a) => simulate::simulate(a),
+        Command::Sweep(a) => simulate::sweep(a),
+        Command::Plan(a) => plan::run(a),
         Command::Model(cmd) => model::run(cmd),
+        Command::Config(a) => simulate::config(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

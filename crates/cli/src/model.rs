@@ -109,7 +109,8 @@ impl ParamsOverride {
 
 /// Evaluates one request; the JSON answer as a `serde_json::Value`.
 fn eval(text: &str, with_jacobians: bool) -> Result<serde_json::Value, InputError> {
-    let req: Request = serde_json::from_str(text).map_err(|e| InputError(format!("invalid request JSON: {e}")))?;
+    let req: Request =
+        serde_json::from_str(text).map_err(|e| InputError(format!("invalid request JSON: {e}")))?;
     if req.x.len() != NX {
         return Err(InputError(format!("x: expected {NX} numbers, got {}", req.x.len())));
     }
@@ -126,7 +127,8 @@ fn eval(text: &str, with_jacobians: bool) -> Result<serde_json::Value, InputErro
         return Err(InputError(format!("slope_deg = {} is outside [0, 180]", req.slope_deg)));
     }
     let params = req.params.apply()?;
-    let model = Model::new(params, req.slope_deg.to_radians()).map_err(|e| InputError(format!("model: {e}")))?;
+    let model =
+        Model::new(params, req.slope_deg.to_radians()).map_err(|e| InputError(format!("model: {e}")))?;
     let x = State::from_column_slice(&req.x);
     let u = Input::from_column_slice(&req.u);
     let mut xdot = State::zeros();
@@ -214,7 +216,8 @@ mod tests {
         assert!(e.contains("mass"), "{e}");
         let e = eval(&request(NX, r#", "params": {"ground": {"k9": 1}}"#), false).unwrap_err().0;
         assert!(e.contains("k9"), "{e}");
-        let e = eval(&request(NX, "").replace("\"slope_deg\": 45", "\"slope_deg\": 200"), false).unwrap_err().0;
+        let e =
+            eval(&request(NX, "").replace("\"slope_deg\": 45", "\"slope_deg\": 200"), false).unwrap_err().0;
         assert!(e.contains("slope_deg"), "{e}");
         let e = eval(&request(NX, "").replacen("[0.0,", "[NaN,", 1), false).unwrap_err().0;
         assert!(e.contains("invalid request JSON"), "{e}");

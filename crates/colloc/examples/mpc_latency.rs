@@ -3,6 +3,10 @@
 //! without plant error). Prints p50 / p99 / max of the tick time and the SCP status counts.
 //!
 //! `cargo run -p colloc --release --example mpc_latency [-- TICKS [SLOPE_DEG]]`
+//!
+//! Environment overrides for experiments: `MPC_KNOTS`, `MPC_ITERS` (SCP iterations per tick),
+//! `MPC_QPTOL`; `MPC_TRACE=1` prints every tick (status, defects per interval, time).
+//! The first (cold-start) tick is included in the statistics.
 
 use colloc::{Mpc, MpcSettings, PlanSample, ScpStatus};
 use hrom::layout::standing_state;

@@ -17,7 +17,26 @@
 //! | `μ_plan` ([`ProblemSettings::mu`]) | §IV | friction cone `‖u_g,xy‖ ≤ μ u_g,z` |
 //!
 //! Rotation: tangent-space decision variables `R = R̄ exp([δθ]×)` and 3-dimensional projected
-//! rotational defects, see [`transcription`].
+//! rotational defects, see [`transcription`]. Every iterate is exactly on SO(3); the QP has 36
+//! state variables per knot instead of 42. The 6 rotation-defect components normal to SO(3) are
+//! Hermite–Simpson's drift off the manifold: they are not decision-relevant and are reported as
+//! [`PlanReport::max_defect_full`] (≈ 5e-5–1e-4 at h = 31 ms), not constrained.
+//!
+//! Feet: every foot is held by a linearised equality at every knot k ≥ 1 — stance feet at their
+//! touchdown point, swing feet on the swing reference (apex `gait.swing_apex`, smoothstep in the
+//! plane, touchdown under the hip at mid-stance of the reference body). Between knots a stance
+//! foot is held only by the cubic Hermite interpolation of the state (it moves by the
+//! interpolation error, sub-millimetre at the default step). Swing feet carry exactly zero force;
+//! a foot carries force only at knots with stance on both sides, so knots fall on contact
+//! switches and the piecewise-linear force never reaches an airborne foot.
+//!
+//! ## The closed loop
+//! [`Mpc::tick`]`(t, &x_est)` re-plans (warm start from the shifted previous plan, bounded SCP
+//! iterations, the first interval shortened to the knot grid when `t` is off-grid) and
+//! [`Mpc::sample`]`(t, &mut PlanSample)` gives the planned state (legs `q`, `q̇` refs),
+//! input (`u_L`, `u_g` per leg, `u_T`) and contact schedule at any time. Construction allocates;
+//! a tick allocates nothing in this crate (Clarabel 0.11 allocates its timer map once per QP
+//! solve — see `tests/alloc.rs`).
 //!
 //! ## Panics
 //! Index arguments out of range (a leg ≥ 4) panic; numerical trouble never does — it ends in
@@ -26,6 +45,8 @@
 
 pub mod error;
 pub mod gait;
+pub(crate) mod horizon;
+pub(crate) mod masks;
 pub mod mpc;
 pub mod plan;
 pub mod planner;

@@ -57,14 +57,16 @@ impl Mpc {
         self.ticks
     }
 
-    /// One MPC tick at time `t` (s) from the estimate `x_est`: warm start, at most
-    /// `settings.scp.max_iterations` SCP iterations, returns the new plan (also kept in
-    /// [`Self::plan`]). Errors only for non-finite input; solver trouble is a status.
+    /// One MPC tick at time `t` (s) from the estimate `x_est`: warm start from the previous plan
+    /// shifted in time, at most `settings.scp.max_iterations` SCP iterations (the first tick
+    /// cold-starts and runs up to `settings.cold_start_iterations`), returns the new plan (also
+    /// kept in [`Self::plan`]). Errors only for non-finite input; solver trouble is a status.
     pub fn tick(&mut self, t: f64, x_est: &State) -> Result<&Plan, CollocError> {
         let start = Instant::now();
         let p = &mut self.problem;
         p.set_horizon(t, x_est)?;
-        if self.has_prev {
+        let warm = self.has_prev;
+        if warm {
             std::mem::swap(&mut self.plan, &mut self.prev);
             let mut s = PlanSample::default();
             let end = self.prev.end_time();
@@ -74,20 +76,23 @@ impl Mpc {
                     self.prev.sample(tk, &mut s);
                     p.set_iterate(k, &s.x, &s.u);
                 } else {
-                    // beyond the previous horizon: extrapolate the body, legs by IK to targets
-                    let (xg, ug) = p.reference_guess(k);
-                    let mut x = p.x[k - 1];
-                    let dt = tk - p.t[k - 1];
-                    let pos = layout::position(&x) + layout::velocity(&x) * dt;
+                    // Beyond the previous horizon: the gait is periodic, so take the previous
+                    // plan one period earlier (same contact phase) and move the body up the
+                    // slope by the reference speed times the period; legs by IK to the targets.
+                    let period = p.ps.gait.period;
+                    let back = ((tk - end) / period).ceil() * period;
+                    self.prev.sample(tk - back, &mut s);
+                    let mut x = s.x;
+                    let pos =
+                        layout::position(&x) + nalgebra::Vector3::new(p.ps.reference.speed * back, 0.0, 0.0);
                     layout::set_position(&mut x, &pos);
                     for leg in 0..N_LEGS {
                         let rel = layout::rotation(&x).transpose() * (p.target[k][leg] - pos);
-                        match leg_ik(&p.model.params, leg, &rel) {
-                            Ok(q) => layout::set_leg_q(&mut x, leg, &q),
-                            Err(_) => layout::set_leg_q(&mut x, leg, &layout::leg_q(&xg, leg)),
+                        if let Ok(q) = leg_ik(&p.model.params, leg, &rel) {
+                            layout::set_leg_q(&mut x, leg, &q);
                         }
                     }
-                    p.set_iterate(k, &x, &ug);
+                    p.set_iterate(k, &x, &s.u);
                 }
             }
         } else {
@@ -96,7 +101,16 @@ impl Mpc {
         }
         // the trust radius carries over between ticks (the warm start is close to the last plan)
         let mut r = self.radius.clamp(p.scp.trust_min, p.scp.trust_max);
-        let rep = crate::scp::run(p, p.scp.max_iterations, &mut r);
+        let rep = if warm {
+            crate::scp::run(p, p.scp.max_iterations, &mut r)
+        } else {
+            // cold start: iterate to (near) convergence once, with second-order correction
+            let tick_scp = p.scp;
+            p.scp.second_order_correction = true;
+            let rep = crate::scp::run(p, self.settings.cold_start_iterations, &mut r);
+            p.scp = tick_scp;
+            rep
+        };
         self.radius = r;
         crate::scp::write_plan(p, &mut self.plan, rep);
         self.plan.report.solve_time_s = start.elapsed().as_secs_f64();

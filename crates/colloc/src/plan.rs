@@ -83,6 +83,33 @@ pub struct PlanSample {
     pub stance: [bool; N_LEGS],
 }
 
+impl PlanSample {
+    /// Planned ground reaction force on foot `leg` (S frame, N); zero in swing.
+    pub fn grf(&self, leg: usize) -> Vector3<f64> {
+        layout::grf(&self.u, leg)
+    }
+
+    /// Planned thrust `u_T` (S frame, N).
+    pub fn thrust(&self) -> Vector3<f64> {
+        layout::thrust(&self.u)
+    }
+
+    /// Planned leg coordinates `(φ, γ, r)` of `leg` (rad, rad, m).
+    pub fn leg_q(&self, leg: usize) -> Vector3<f64> {
+        layout::leg_q(&self.x, leg)
+    }
+
+    /// Planned leg rates `(φ̇, γ̇, ṙ)` of `leg`.
+    pub fn leg_qd(&self, leg: usize) -> Vector3<f64> {
+        layout::leg_qd(&self.x, leg)
+    }
+
+    /// Planned leg accelerations `u_L` of `leg`.
+    pub fn leg_accel(&self, leg: usize) -> Vector3<f64> {
+        layout::leg_accel(&self.u, leg)
+    }
+}
+
 impl Default for PlanSample {
     fn default() -> Self {
         Self { x: State::zeros(), u: Input::zeros(), stance: [false; N_LEGS] }

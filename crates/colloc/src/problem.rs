@@ -3,29 +3,35 @@
 //! QP variables (Clarabel `x`): `[δx_0 … δx_N−1 (NT each), δu_0 … δu_N−1 (NU each), ν⁺, ν⁻]`.
 //! Rows, in cone order:
 //! * zero cone: initial state (NT), linearised defects (NT per interval), foot equalities
-//!   (12 per knot k ≥ 1; stance feet at their touchdown point, swing feet on the swing reference);
+//!   (12 per knot k ≥ 1; stance feet at their touchdown point, swing feet on the swing reference),
+//!   optional terminal body velocity (3; coefficients zero when off). Defect, foot and terminal
+//!   rows carry virtual control `ν⁺ − ν⁻` with the L1 cost λ;
 //! * nonnegative cone: ν⁺, ν⁻ ≥ 0; trust-region box `|δ_i| ≤ r σ_i`; joint boxes on q_L, q̇_L
 //!   (k ≥ 1) and u_L; upper bound of each normal force;
 //! * second-order cones: friction `‖(u_gx, u_gy)‖ ≤ μ u_gz` per foot and knot; thrust
 //!   `‖u_T‖ ≤ T_max` per knot.
+//!
+//! Box and cone rows are scaled so that every `b` entry is O(1) (Clarabel's feasibility test is
+//! relative to ‖b‖∞); the trust-region rows are `±δ_i / (r σ_i) ≤ 1`, so a new radius changes A
+//! values, never the pattern.
 //!
 //! Swing feet carry no force: the GRF columns of a foot that is not in stance on both sides of a
 //! knot are zeroed in the defect rows (values only, the pattern is unchanged) and its GRF is set
 //! to exactly zero in the plan. With `T_max = 0` thrust is removed the same way.
 #![allow(non_snake_case)]
 
-use crate::error::{check_finite, CollocError};
-use crate::gait::swing_reference;
+use crate::error::CollocError;
+use crate::masks::{structural_masks, Masks};
 use crate::qp::{Pattern, QpData, QpOptions, QpResult};
 use crate::settings::{ProblemSettings, ScpSettings};
 use crate::transcription::{
     right_tangent, tangent_error, IntervalLin, KnotData, KnotLin, NT, T_P, T_QD, T_TH, T_V, T_W,
 };
 use clarabel::solver::SupportedConeT;
-use hrom::kinematics::{foot_position, foot_position_jacobian, leg_ik};
+use hrom::kinematics::{foot_position, foot_position_jacobian};
 use hrom::layout::{self, U_G, U_L, U_T};
 use hrom::{Input, Jac3x, Model, State, NU, N_LEGS};
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use nalgebra::{SMatrix, Vector3};
 
 /// Variables per knot in the QP.
 const NZ: usize = NT + NU;
@@ -57,44 +63,44 @@ impl Merit {
 }
 
 pub(crate) struct Problem {
-    pub model: Model,
-    pub ps: ProblemSettings,
-    pub scp: ScpSettings,
-    pub n: usize,
-    nc: usize,
+    pub(crate) model: Model,
+    pub(crate) ps: ProblemSettings,
+    pub(crate) scp: ScpSettings,
+    pub(crate) n: usize,
+    pub(crate) nc: usize,
     // --- horizon data
-    pub t: Vec<f64>,
-    pub hs: Vec<f64>,
-    pub w: Vec<f64>,
-    pub force_ok: Vec<[bool; N_LEGS]>,
-    pub target: Vec<[Vector3<f64>; N_LEGS]>,
-    pub xref: Vec<State>,
-    pub x0: State,
+    pub(crate) t: Vec<f64>,
+    pub(crate) hs: Vec<f64>,
+    pub(crate) w: Vec<f64>,
+    pub(crate) force_ok: Vec<[bool; N_LEGS]>,
+    pub(crate) target: Vec<[Vector3<f64>; N_LEGS]>,
+    pub(crate) xref: Vec<State>,
+    pub(crate) x0: State,
     // --- iterate and candidate
-    pub x: Vec<State>,
-    pub u: Vec<Input>,
-    pub xc: Vec<State>,
-    pub uc: Vec<Input>,
+    pub(crate) x: Vec<State>,
+    pub(crate) u: Vec<Input>,
+    pub(crate) xc: Vec<State>,
+    pub(crate) uc: Vec<Input>,
     // --- linearisation buffers
-    knots: Vec<KnotLin>,
-    ints: Vec<IntervalLin>,
-    fk: Vec<State>,
-    jf: Vec<SMatrix<f64, 3, NT>>,
-    jfull: Jac3x,
+    pub(crate) knots: Vec<KnotLin>,
+    pub(crate) ints: Vec<IntervalLin>,
+    pub(crate) fk: Vec<State>,
+    pub(crate) jf: Vec<SMatrix<f64, 3, NT>>,
+    pub(crate) jfull: Jac3x,
     // --- QP
-    qp: QpData,
-    masks: Masks,
+    pub(crate) qp: QpData,
+    pub(crate) masks: Masks,
     slots: Slots,
-    qdiag: [f64; NT],
-    rdiag: [f64; NU],
-    sigma: [f64; NZ],
+    pub(crate) qdiag: [f64; NT],
+    pub(crate) rdiag: [f64; NU],
+    pub(crate) sigma: [f64; NZ],
     box_rows: Vec<BoxRow>,
-    tr_vars: Vec<(usize, f64)>,
-    pub nu_max: f64,
-    nu_sol: Vec<f64>,
-    cand_d: Vec<[f64; NT]>,
-    cand_e: Vec<[Vector3<f64>; N_LEGS]>,
-    cand_term: Vector3<f64>,
+    pub(crate) tr_vars: Vec<(usize, f64)>,
+    pub(crate) nu_max: f64,
+    pub(crate) nu_sol: Vec<f64>,
+    pub(crate) cand_d: Vec<[f64; NT]>,
+    pub(crate) cand_e: Vec<[Vector3<f64>; N_LEGS]>,
+    pub(crate) cand_term: Vector3<f64>,
 }
 
 #[derive(Clone, Copy)]
@@ -107,14 +113,6 @@ enum BoxKind {
 struct BoxRow {
     kind: BoxKind,
     sign: f64,
-}
-
-struct Masks {
-    x0: Vec<(usize, usize)>,
-    u0: Vec<(usize, usize)>,
-    x1: Vec<(usize, usize)>,
-    u1: Vec<(usize, usize)>,
-    foot: [Vec<(usize, usize)>; N_LEGS],
 }
 
 struct Slots {
@@ -142,7 +140,7 @@ struct Rows {
     m: usize,
 }
 
-fn var_x(k: usize) -> usize {
+pub(crate) fn var_x(k: usize) -> usize {
     NT * k
 }
 
@@ -458,190 +456,8 @@ impl Problem {
         self.rdiag = r;
     }
 
-    fn thrust_enabled(&self) -> bool {
+    pub(crate) fn thrust_enabled(&self) -> bool {
         self.ps.thrust_max > 0.0
-    }
-
-    /// Sets knot times from `t0` (first interval shortened to reach the knot grid), the schedule
-    /// data (force flags, foot targets) and the reference, for initial state `x0`.
-    pub fn set_horizon(&mut self, t0: f64, x0: &State) -> Result<(), CollocError> {
-        check_finite("x0", x0.as_slice())?;
-        check_finite("t0", &[t0])?;
-        let n = self.n;
-        let h = self.ps.h();
-        let g = self.ps.gait;
-        self.x0 = *x0;
-        // grid
-        let k_grid = (t0 / h).floor();
-        let mut t1 = (k_grid + 1.0) * h;
-        if t0 - k_grid * h < 1e-6 * h {
-            t1 = k_grid * h + h;
-        }
-        if t1 - t0 < 1e-6 * h {
-            t1 += h;
-        }
-        self.t[0] = t0;
-        for k in 1..n {
-            self.t[k] = t1 + (k - 1) as f64 * h;
-        }
-        for k in 0..n - 1 {
-            self.hs[k] = self.t[k + 1] - self.t[k];
-        }
-        for k in 0..n {
-            let a = if k > 0 { self.hs[k - 1] } else { 0.0 };
-            let b = if k < n - 1 { self.hs[k] } else { 0.0 };
-            self.w[k] = 0.5 * (a + b);
-        }
-        let stance_int = |leg: usize, k: usize, t: &[f64]| g.in_stance(leg, 0.5 * (t[k] + t[k + 1]));
-        let p = self.model.params;
-        let p0 = layout::position(x0);
-        let rf = self.ps.reference;
-        let v = rf.speed;
-        let landing = |leg: usize, t_td: f64| -> Vector3<f64> {
-            let tc = t_td + 0.5 * g.stance_duration(leg) - t0;
-            let lh = p.hip_offset[leg];
-            Vector3::new(p0.x + v * tc + lh.x, p0.y + lh.y, 0.0)
-        };
-        for leg in 0..N_LEGS {
-            let foot0 = foot_position(&p, x0, leg);
-            let s0 = stance_int(leg, 0, &self.t);
-            let mut stance_point = foot0;
-            let mut swing_start = (foot0, if s0 { 0.0 } else { g.swing_progress(leg, t0) });
-            self.target[0][leg] = foot0;
-            for k in 0..n {
-                let prev = k > 0 && stance_int(leg, k - 1, &self.t);
-                let next = k + 1 < n && stance_int(leg, k, &self.t);
-                self.force_ok[k][leg] = match (k == 0, k + 1 == n) {
-                    (true, true) => false,
-                    (true, false) => next,
-                    (false, true) => prev,
-                    (false, false) => prev && next,
-                };
-                if k == 0 {
-                    continue;
-                }
-                let tk = self.t[k];
-                if prev {
-                    self.target[k][leg] = stance_point;
-                    if !next {
-                        swing_start = (stance_point, 0.0);
-                    }
-                } else if next {
-                    stance_point = landing(leg, tk);
-                    self.target[k][leg] = stance_point;
-                } else {
-                    let t_td = g.next_touchdown(leg, tk);
-                    let land = landing(leg, t_td);
-                    self.target[k][leg] = swing_reference(
-                        &swing_start.0,
-                        swing_start.1,
-                        &land,
-                        g.swing_progress(leg, tk),
-                        g.swing_apex,
-                    );
-                }
-            }
-        }
-        // reference states
-        for k in 0..n {
-            let mut xr = State::zeros();
-            let q = Vector3::new(rf.posture[0], rf.posture[1], rf.posture[2]);
-            for leg in 0..N_LEGS {
-                layout::set_leg_q(&mut xr, leg, &q);
-            }
-            layout::set_rotation(&mut xr, &Matrix3::identity());
-            layout::set_position(&mut xr, &Vector3::new(p0.x + v * (self.t[k] - t0), p0.y, rf.height));
-            layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, 0.0));
-            self.xref[k] = xr;
-        }
-        // P diagonal
-        for k in 0..n {
-            for i in 0..NT {
-                self.qp.p_diag[var_x(k) + i] = 2.0 * self.w[k] * self.qdiag[i];
-            }
-            let base = NT * n + NU * k;
-            for i in 0..NU {
-                self.qp.p_diag[base + i] = 2.0 * self.w[k] * self.rdiag[i];
-            }
-        }
-        Ok(())
-    }
-
-    /// Cleans an input for knot `k`: swing feet and disabled thrust exactly zero.
-    fn clean_input(&self, k: usize, u: &mut Input) {
-        for leg in 0..N_LEGS {
-            if !self.force_ok[k][leg] {
-                layout::set_grf(u, leg, &Vector3::zeros());
-            }
-        }
-        if !self.thrust_enabled() {
-            layout::set_thrust(u, &Vector3::zeros());
-        }
-    }
-
-    /// A guess for knot `k` from the reference: body on the reference, legs by IK to the foot
-    /// targets, static GRF split inside the cone and thrust for the rest.
-    pub fn reference_guess(&self, k: usize) -> (State, Input) {
-        let p = &self.model.params;
-        let mut x = self.xref[k];
-        for leg in 0..N_LEGS {
-            let rel = self.target[k][leg] - layout::position(&x);
-            if let Ok(q) = leg_ik(p, leg, &rel) {
-                layout::set_leg_q(&mut x, leg, &q);
-            }
-        }
-        let mut u = Input::zeros();
-        let f_need = -self.model.gravity_s() * p.mass;
-        let nst = self.force_ok[k].iter().filter(|&&b| b).count();
-        if nst > 0 {
-            let mu = 0.8 * self.ps.mu;
-            let fz = f_need.z.max(0.0);
-            let t = Vector3::new(f_need.x, f_need.y, 0.0);
-            let tn = t.norm();
-            let scale = if tn > mu * fz { mu * fz / tn } else { 1.0 };
-            let fc = Vector3::new(t.x * scale, t.y * scale, fz);
-            for leg in 0..N_LEGS {
-                if self.force_ok[k][leg] {
-                    layout::set_grf(&mut u, leg, &(fc / nst as f64));
-                }
-            }
-            if self.thrust_enabled() {
-                let mut th = f_need - fc;
-                let tn = th.norm();
-                if tn > 0.9 * self.ps.thrust_max {
-                    th *= 0.9 * self.ps.thrust_max / tn;
-                }
-                layout::set_thrust(&mut u, &th);
-            }
-        }
-        (x, u)
-    }
-
-    /// Cold start: every knot from [`Self::reference_guess`], knot 0 = x0.
-    pub fn cold_start(&mut self) {
-        for k in 0..self.n {
-            let (x, u) = self.reference_guess(k);
-            self.x[k] = x;
-            self.u[k] = u;
-        }
-        self.x[0] = self.x0;
-        for k in 0..self.n {
-            let mut u = self.u[k];
-            self.clean_input(k, &mut u);
-            self.u[k] = u;
-        }
-    }
-
-    /// Sets the iterate from externally provided knots (warm start); knot 0 forced to x0 and
-    /// inputs cleaned for the schedule.
-    pub fn set_iterate(&mut self, k: usize, x: &State, u: &Input) {
-        self.x[k] = *x;
-        let mut u = *u;
-        self.clean_input(k, &mut u);
-        self.u[k] = u;
-        if k == 0 {
-            self.x[0] = self.x0;
-        }
     }
 
     /// Nonlinear merit of (xs, us).
@@ -954,29 +770,6 @@ impl Problem {
         std::mem::swap(&mut self.x, &mut self.xc);
         std::mem::swap(&mut self.u, &mut self.uc);
     }
-
-    /// Max stance-knot friction-cone use `‖(u_gx,u_gy)‖ / (μ u_gz)` over knots with u_gz > 1e-3 N.
-    pub fn max_cone_use(&self) -> f64 {
-        let mut c: f64 = 0.0;
-        for k in 0..self.n {
-            for leg in 0..N_LEGS {
-                if self.force_ok[k][leg] {
-                    let f = layout::grf(&self.u[k], leg);
-                    if f.z > 1e-3 {
-                        c = c.max(f.xy().norm() / (self.ps.mu * f.z));
-                    }
-                }
-            }
-        }
-        c
-    }
-
-    /// Evaluates `f_k` at the iterate (for plan interpolation).
-    pub fn knot_derivatives(&mut self, out: &mut [State]) {
-        for k in 0..self.n {
-            self.model.f(&self.x[k], &self.u[k], &mut out[k]);
-        }
-    }
 }
 
 /// Row scale of a box row (its bound's magnitude, at least 0.1).
@@ -994,97 +787,5 @@ fn input_active(j: usize, force_ok: &[bool; N_LEGS], thrust_on: bool) -> bool {
         thrust_on
     } else {
         true
-    }
-}
-
-/// Structural nonzero patterns of the tangent defect blocks and foot Jacobians, found as the
-/// union of nonzeros at a few generic points (every exact zero there is structural).
-fn structural_masks(model: &Model) -> Masks {
-    let mut seed: u64 = 12345;
-    let mut rnd = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
-    let mut mx0 = [[false; NT]; NT];
-    let mut mx1 = [[false; NT]; NT];
-    let mut mu0 = [[false; NU]; NT];
-    let mut mu1 = [[false; NU]; NT];
-    let mut mf = [[[false; NT]; 3]; N_LEGS];
-    let mut k0 = KnotLin::zeros();
-    let mut k1 = KnotLin::zeros();
-    let mut il = IntervalLin::zeros();
-    let mut jfull = Jac3x::zeros();
-    let mut jf = SMatrix::<f64, 3, NT>::zeros();
-    for _ in 0..3 {
-        let mut gen = || {
-            let mut x = State::zeros();
-            for leg in 0..N_LEGS {
-                layout::set_leg_q(&mut x, leg, &Vector3::new(0.4 * rnd(), 0.3 * rnd(), 0.28 + 0.02 * rnd()));
-                layout::set_leg_qd(&mut x, leg, &Vector3::new(rnd(), rnd(), rnd()));
-            }
-            let r = hrom::so3::exp(&Vector3::new(rnd(), rnd(), rnd()));
-            layout::set_rotation(&mut x, &r);
-            layout::set_position(&mut x, &Vector3::new(rnd(), rnd(), 0.25 + 0.1 * rnd()));
-            layout::set_omega(&mut x, &Vector3::new(rnd(), rnd(), rnd()));
-            layout::set_velocity(&mut x, &Vector3::new(rnd(), rnd(), rnd()));
-            let mut u = Input::zeros();
-            for i in 0..NU {
-                u[i] = 10.0 * rnd();
-            }
-            (x, u)
-        };
-        let (x0, u0) = gen();
-        let (x1, u1) = gen();
-        k0.eval(model, &x0, &u0);
-        k1.eval(model, &x1, &u1);
-        il.eval(model, KnotData { x: &x0, u: &u0, lin: &k0 }, KnotData { x: &x1, u: &u1, lin: &k1 }, 0.05);
-        for i in 0..NT {
-            for j in 0..NT {
-                mx0[i][j] |= il.Gx0[(i, j)] != 0.0;
-                mx1[i][j] |= il.Gx1[(i, j)] != 0.0;
-            }
-            for j in 0..NU {
-                mu0[i][j] |= il.Gu0[(i, j)] != 0.0;
-                mu1[i][j] |= il.Gu1[(i, j)] != 0.0;
-            }
-        }
-        for (leg, m) in mf.iter_mut().enumerate() {
-            foot_position_jacobian(&model.params, &x1, leg, &mut jfull);
-            right_tangent(&jfull, &k1.E, &mut jf);
-            for i in 0..3 {
-                for j in 0..NT {
-                    m[i][j] |= jf[(i, j)] != 0.0;
-                }
-            }
-        }
-    }
-    let list = |m: &dyn Fn(usize, usize) -> bool, c: usize| {
-        let mut v = Vec::new();
-        for i in 0..NT {
-            for j in 0..c {
-                if m(i, j) {
-                    v.push((i, j));
-                }
-            }
-        }
-        v
-    };
-    let foot = core::array::from_fn(|leg| {
-        let mut v = Vec::new();
-        for i in 0..3 {
-            for j in 0..NT {
-                if mf[leg][i][j] {
-                    v.push((i, j));
-                }
-            }
-        }
-        v
-    });
-    Masks {
-        x0: list(&|i, j| mx0[i][j], NT),
-        u0: list(&|i, j| mu0[i][j], NU),
-        x1: list(&|i, j| mx1[i][j], NT),
-        u1: list(&|i, j| mu1[i][j], NU),
-        foot,
     }
 }

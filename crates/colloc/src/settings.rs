@@ -265,6 +265,9 @@ pub struct MpcSettings {
     /// SCP settings per tick; `max_iterations` is the per-tick cap. Default 1 iteration, no
     /// second-order correction, Clarabel tolerance 1e-7 without iterative refinement.
     pub scp: ScpSettings,
+    /// SCP iteration cap of a cold-start tick (first tick or after [`crate::Mpc::reset`]), with
+    /// second-order correction, so that warm starts begin from a converged plan. Default 30.
+    pub cold_start_iterations: usize,
 }
 
 impl Default for MpcSettings {
@@ -279,6 +282,7 @@ impl Default for MpcSettings {
                 qp_refinement: false,
                 ..ScpSettings::default()
             },
+            cold_start_iterations: 30,
         }
     }
 }
@@ -287,6 +291,12 @@ impl MpcSettings {
     /// Validates both parts.
     pub fn validate(&self) -> Result<(), CollocError> {
         self.problem.validate()?;
-        self.scp.validate()
+        self.scp.validate()?;
+        check_range(
+            "cold_start_iterations",
+            self.cold_start_iterations as f64,
+            self.cold_start_iterations >= 1,
+            ">= 1",
+        )
     }
 }

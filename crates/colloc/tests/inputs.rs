@@ -134,3 +134,20 @@ fn plan_sampling() {
     plan.sample(0.3, &mut s);
     assert_eq!(s.stance, [false, true, true, false]);
 }
+
+/// A crawl (one leg in swing at a time) on 30° also converges: the gait is data.
+#[test]
+fn crawl_plan_converges() {
+    let ps = ProblemSettings {
+        gait: GaitSchedule::crawl(),
+        knots: 9,
+        intervals_per_period: 8,
+        ..Default::default()
+    };
+    let m = Model::new(Params::husky(), 30f64.to_radians()).unwrap();
+    let mut pl = Planner::new(m, ps, ScpSettings::default()).unwrap();
+    let plan = pl.plan(0.0, &x0()).unwrap();
+    println!("crawl 30°: {:?}", plan.report);
+    assert_eq!(plan.report.status, ScpStatus::Converged, "{:?}", plan.report);
+    assert!(plan.report.max_cone_use <= 1.0 + 1e-6);
+}

@@ -145,12 +145,12 @@ impl Model {
         let dtau_dw = -skew(&w) * Jm + skew(&J.component_mul(&w));
         set_block(A, OMEGA, OMEGA, &(jinv * dtau_dw));
         let mut dtau_dR = [Matrix3::zeros(); 3];
-        for leg in 0..4 {
+        for (leg, tr) in trig.iter().enumerate() {
             let f = layout::grf(u, leg);
-            let l = p.hip_offset[leg] + trig[leg].foot();
+            let l = p.hip_offset[leg] + tr.foot();
             let fb = rot.transpose() * f;
             // ∂(l × a)/∂l = −[a]×, l depends on q_i through D_i.
-            let dq = jinv * (-skew(&fb) * trig[leg].jacobian());
+            let dq = jinv * (-skew(&fb) * tr.jacobian());
             set_block(A, OMEGA, Q_L + 3 * leg, &dq);
             // a = Rᵀ f: ∂a/∂c_j = e_j fᵀ, so ∂(l × a)/∂c_j = [l]× e_j fᵀ.
             let sl = skew(&l);
@@ -177,8 +177,8 @@ impl Model {
         let rot = layout::rotation(x);
         let jinv = Matrix3::from_diagonal(&self.j_inv);
         let minv = 1.0 / p.mass;
-        for leg in 0..4 {
-            let l = p.hip_offset[leg] + trig[leg].foot();
+        for (leg, tr) in trig.iter().enumerate() {
+            let l = p.hip_offset[leg] + tr.foot();
             B.fixed_view_mut::<3, 3>(OMEGA, U_G + 3 * leg).copy_from(&(jinv * skew(&l) * rot.transpose()));
             B.fixed_view_mut::<3, 3>(V_B, U_G + 3 * leg).copy_from(&(Matrix3::identity() * minv));
         }
@@ -202,7 +202,12 @@ impl Model {
     /// given feet in stance (`stance[i]`): minimises `Σ ‖u_g,i‖²` subject to zero net force and
     /// zero net moment about the COM. Returns `None` if fewer than three non-collinear stance feet
     /// make the 6×3n system rank-deficient.
-    pub fn static_grf(&self, x: &State, thrust: &Vector3<f64>, stance: [bool; 4]) -> Option<[Vector3<f64>; 4]> {
+    pub fn static_grf(
+        &self,
+        x: &State,
+        thrust: &Vector3<f64>,
+        stance: [bool; 4],
+    ) -> Option<[Vector3<f64>; 4]> {
         let p = &self.params;
         let rot = layout::rotation(x);
         // A f = b with A = [I …; [R l_i]× …] (6×12), b = (−(m g + u_T), 0).

@@ -47,7 +47,17 @@ impl LegTrig {
     #[inline]
     pub fn jacobian(&self) -> Matrix3<f64> {
         let Self { sp, cp, sg, cg, r } = *self;
-        Matrix3::new(-r * cp, 0.0, -sp, -r * sg * sp, r * cg * cp, sg * cp, r * cg * sp, r * sg * cp, -cg * cp)
+        Matrix3::new(
+            -r * cp,
+            0.0,
+            -sp,
+            -r * sg * sp,
+            r * cg * cp,
+            sg * cp,
+            r * cg * sp,
+            r * sg * cp,
+            -cg * cp,
+        )
     }
 }
 
@@ -171,7 +181,12 @@ pub fn leg_ik(p: &Params, leg: usize, foot_from_com: &Vector3<f64>) -> Result<Ve
 }
 
 /// Inverse kinematics from a foot position in S for the body pose in `x` (m) → `(φ, γ, r)`.
-pub fn leg_ik_world(p: &Params, x: &State, leg: usize, foot_s: &Vector3<f64>) -> Result<Vector3<f64>, HromError> {
+pub fn leg_ik_world(
+    p: &Params,
+    x: &State,
+    leg: usize,
+    foot_s: &Vector3<f64>,
+) -> Result<Vector3<f64>, HromError> {
     let rel = layout::rotation(x).transpose() * (foot_s - layout::position(x));
     leg_ik(p, leg, &rel)
 }

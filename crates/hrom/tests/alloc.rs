@@ -1,7 +1,9 @@
 //! A counting global allocator proves that the model's hot paths never touch the heap.
 use hrom::ground::{apply_ground, ground_forces, ground_jacobian};
 use hrom::integrate::{euler_step, rk4_step, semi_implicit_step, Contact};
-use hrom::kinematics::{foot_position, foot_position_jacobian, foot_velocity, foot_velocity_jacobian, leg_ik};
+use hrom::kinematics::{
+    foot_position, foot_position_jacobian, foot_velocity, foot_velocity_jacobian, leg_ik,
+};
 use hrom::{layout, Dfdu, Dfdx, Input, Jac3x, Model, Params, State, NX};
 use nalgebra::{SMatrix, Vector3};
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -2,7 +2,7 @@
 //! 1e-8) on random states and inputs: feet in contact and in the air, slopes 0–120°.
 mod common;
 use common::{central_diff, close, sample};
-use hrom::ground::{ground_force_jacobian, ground_jacobian, ground_forces};
+use hrom::ground::{ground_force_jacobian, ground_forces, ground_jacobian};
 use hrom::kinematics::{foot_position, foot_position_jacobian, foot_velocity, foot_velocity_jacobian};
 use hrom::{Dfdu, Dfdx, Input, Jac3x, Model, Params, State, NU, NX};
 use nalgebra::{SMatrix, SVector, Vector3};

@@ -80,6 +80,18 @@ impl PlanReference {
         r
     }
 
+    /// A reference that holds the plant standing on all four feet at leg posture `q_ref` (HROM
+    /// `(φ, γ, r)`) with thrust `thrust` (S, N): [`static_grf`] for the plant's mass and COM about
+    /// the measured contact points. Used to settle the robot before a plan starts.
+    pub fn standing(plant: &Plant, q_ref: &Vector3<f64>, thrust: &Vector3<f64>) -> Self {
+        let feet = plant.measurement().feet.map(|f| f.contact_point);
+        let grf =
+            static_grf(plant.total_mass(), &plant.com(), &feet, [true; N_LEGS], &plant.gravity_s(), thrust);
+        let mut r = Self::stand(q_ref, &grf);
+        r.thrust = *thrust;
+        r
+    }
+
     /// Errors with [`SimError::NonFiniteCommand`] if any entry is NaN or infinite.
     pub fn check_finite(&self) -> Result<(), SimError> {
         for l in &self.legs {

@@ -26,6 +26,8 @@ fn toml_config_defaults_and_unknown_keys() {
     let plant = Plant::new(c).unwrap();
     assert!((plant.total_mass() - 7.6).abs() < 1e-12);
     assert!(toml::from_str::<PlantConfig>("slope = 45.0\n").is_err());
+    let full = toml::to_string(&PlantConfig::default()).unwrap();
+    assert_eq!(toml::from_str::<PlantConfig>(&full).unwrap(), PlantConfig::default());
     assert!(toml::from_str::<PlantConfig>("[noise]\nsede = 1\n").is_err());
 }
 

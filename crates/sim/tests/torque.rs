@@ -41,7 +41,13 @@ fn hanging(scale: f64) -> f64 {
 fn gravity_torques_hold_hanging_legs() {
     let exact = hanging(1.0);
     let off = hanging(1.02);
-    println!("max joint drift over 1 s: exact torques {exact:.3e} rad, torques +2 % {off:.3e} rad");
+    let tiny = hanging(1.0 + 1e-6);
+    println!(
+        "max joint drift over 1 s: exact torques {exact:.3e} rad, torques +1e-6 {tiny:.3e} rad, torques +2 % {off:.3e} rad"
+    );
+    // The plant responds to a 1e-6 relative torque error (it is not asleep or clamped), with a
+    // drift that scales with the error.
+    assert!(tiny > 1e-7 && tiny < 1e-3, "drift under a 1e-6 torque error: {tiny}");
     assert!(exact < 1e-6, "joints drift {exact} rad under exact gravity torques");
     assert!(off > 100.0 * exact.max(1e-9), "a 2 % torque error must be visible");
 }
@@ -57,4 +63,29 @@ fn torque_and_thrust_are_clamped() {
     assert_eq!(a.torque[1], Vector3::new(10.0, -10.0, 3.0));
     assert!((a.thrust.norm() - 78.48).abs() < 1e-12);
     assert!((a.thrust.normalize() - Vector3::new(0.0, 0.6, 0.8)).norm() < 1e-12);
+}
+
+#[test]
+fn joint_limits_stop_the_joints() {
+    let mut cfg = PlantConfig { fixed_base: true, ..Default::default() };
+    cfg.initial.drop = 0.3;
+    let ranges = cfg.joint_ranges;
+    let mut plant = Plant::new(cfg).unwrap();
+    let mut u = PlantInput::default();
+    // Drive every knee open and every frontal joint towards their upper limits.
+    for leg in 0..4 {
+        u.torque[leg] = Vector3::new(2.0, 0.0, 2.0);
+    }
+    for _ in 0..1500 {
+        plant.step(&u).unwrap();
+    }
+    for leg in 0..4 {
+        let q = plant.measurement().q[leg];
+        println!(
+            "leg {leg}: frontal {:.4} (max {}), knee {:.4} (max {})",
+            q.x, ranges.frontal[1], q.z, ranges.knee[1]
+        );
+        assert!((q.x - ranges.frontal[1]).abs() < 0.01, "frontal joint not at its limit: {}", q.x);
+        assert!((q.z - ranges.knee[1]).abs() < 0.01, "knee not at its limit: {}", q.z);
+    }
 }

@@ -10,10 +10,7 @@ use wairlog::{
 };
 
 fn main() -> Result<(), wairlog::Error> {
-    let sim_s: f64 = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(20.0);
+    let sim_s: f64 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(20.0);
     let path = std::env::temp_dir().join("wairlog-throughput.mcap");
     let mut w = LogWriter::create(&path)?;
     let mut frame = SceneFrame {
@@ -30,18 +27,8 @@ fn main() -> Result<(), wairlog::Error> {
         let ns = ns_from_secs(t);
         let x = 0.15 * t;
         let c = k % 500 < 250;
-        w.write_grf(
-            ns,
-            &GrfSample::new(
-                [c, !c, !c, c],
-                [[1.0, 2.0, 30.0 + t]; 4],
-                [[x, 0.0, 0.0]; 4],
-            ),
-        )?;
-        w.write_cone_use(
-            ns,
-            &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]),
-        )?;
+        w.write_grf(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0 + t]; 4], [[x, 0.0, 0.0]; 4]))?;
+        w.write_cone_use(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))?;
         w.write_thrust(ns, &ThrustSample::new([-30.0, 0.0, 10.0 + t], 62.0))?;
         w.write_joints(ns, &JointSample::new([t; 12], [0.5; 12], [1.5; 12]))?;
         w.write_body(
@@ -54,53 +41,30 @@ fn main() -> Result<(), wairlog::Error> {
             },
         )?;
         if k % 10 == 0 {
-            frame.body = Pose {
-                position: [x, 0.0, 0.2585],
-                ..Pose::IDENTITY
-            };
+            frame.body = Pose { position: [x, 0.0, 0.2585], ..Pose::IDENTITY };
             frame.links.clear();
             for i in 0..13 {
                 frame.links.push(LinkVisual {
                     name: format!("link{i}"),
                     shape: LinkShape::Box,
-                    pose: Pose {
-                        position: [x + 0.01 * i as f64, 0.0, 0.2],
-                        ..Pose::IDENTITY
-                    },
+                    pose: Pose { position: [x + 0.01 * i as f64, 0.0, 0.2], ..Pose::IDENTITY },
                     size: [0.1, 0.02, 0.02],
                     color: [0.5, 0.5, 0.5, 1.0],
                 });
             }
             frame.planned_path.clear();
-            frame
-                .planned_path
-                .extend((0..21).map(|j| [x + 0.00375 * j as f64, 0.0, 0.2585]));
+            frame.planned_path.extend((0..21).map(|j| [x + 0.00375 * j as f64, 0.0, 0.2585]));
             w.write_scene(ns, &frame)?;
         }
         if k % 20 == 0 {
             w.write_mpc(
                 ns,
-                &MpcSample {
-                    solve_ms: 3.5,
-                    status: "Converged".into(),
-                    scp_iterations: 4,
-                    max_defect: 1e-7,
-                },
+                &MpcSample { solve_ms: 3.5, status: "Converged".into(), scp_iterations: 4, max_defect: 1e-7 },
             )?;
-            w.write_plan(
-                ns,
-                &PlanSample {
-                    t0: t,
-                    dt: vec![0.025; 21],
-                    points: vec![[x, 0.0, 0.2585]; 21],
-                },
-            )?;
+            w.write_plan(ns, &PlanSample { t0: t, dt: vec![0.025; 21], points: vec![[x, 0.0, 0.2585]; 21] })?;
         }
     }
-    let n: u32 = wairlog::Topic::ALL
-        .iter()
-        .map(|t| w.message_count(*t))
-        .sum();
+    let n: u32 = wairlog::Topic::ALL.iter().map(|t| w.message_count(*t)).sum();
     let path = w.finish(RunEnd::Completed)?;
     let wall = start.elapsed().as_secs_f64();
     let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);

@@ -19,10 +19,7 @@ impl Time {
     /// From nanoseconds of sim time (saturates at `u32::MAX` seconds, ~136 years).
     pub fn from_ns(ns: u64) -> Self {
         let sec = (ns / 1_000_000_000).min(u64::from(u32::MAX)) as u32;
-        Self {
-            sec,
-            nsec: (ns % 1_000_000_000) as u32,
-        }
+        Self { sec, nsec: (ns % 1_000_000_000) as u32 }
     }
 }
 
@@ -39,11 +36,7 @@ pub struct Vector3 {
 
 impl From<Vec3> for Vector3 {
     fn from(v: Vec3) -> Self {
-        Self {
-            x: v[0],
-            y: v[1],
-            z: v[2],
-        }
+        Self { x: v[0], y: v[1], z: v[2] }
     }
 }
 
@@ -78,20 +71,14 @@ pub struct Pose {
 impl From<PlainPose> for Pose {
     fn from(p: PlainPose) -> Self {
         let [x, y, z, w] = p.orientation;
-        Self {
-            position: p.position.into(),
-            orientation: Quaternion { x, y, z, w },
-        }
+        Self { position: p.position.into(), orientation: Quaternion { x, y, z, w } }
     }
 }
 
 impl From<Pose> for PlainPose {
     fn from(p: Pose) -> Self {
         let q = p.orientation;
-        PlainPose {
-            position: p.position.into(),
-            orientation: [q.x, q.y, q.z, q.w],
-        }
+        PlainPose { position: p.position.into(), orientation: [q.x, q.y, q.z, q.w] }
     }
 }
 
@@ -110,12 +97,7 @@ pub struct Color {
 
 impl From<[f64; 4]> for Color {
     fn from(c: [f64; 4]) -> Self {
-        Self {
-            r: c[0],
-            g: c[1],
-            b: c[2],
-            a: c[3],
-        }
+        Self { r: c[0], g: c[1], b: c[2], a: c[3] }
     }
 }
 
@@ -253,10 +235,7 @@ pub struct SceneEntity {
 impl SceneEntity {
     /// The metadata value for `key`, if any.
     pub fn meta(&self, key: &str) -> Option<&str> {
-        self.metadata
-            .iter()
-            .find(|kv| kv.key == key)
-            .map(|kv| kv.value.as_str())
+        self.metadata.iter().find(|kv| kv.key == key).map(|kv| kv.value.as_str())
     }
 }
 

@@ -28,28 +28,19 @@ impl Default for Pose {
 
 impl Pose {
     /// The identity pose.
-    pub const IDENTITY: Pose = Pose {
-        position: [0.0; 3],
-        orientation: QUAT_IDENTITY,
-    };
+    pub const IDENTITY: Pose = Pose { position: [0.0; 3], orientation: QUAT_IDENTITY };
 
     /// A pose from a position and a rotation matrix `R` (rows first), e.g. the body's `R` mapping
     /// body vectors into S.
     pub fn from_position_matrix(position: Vec3, r: &[[f64; 3]; 3]) -> Self {
-        Self {
-            position,
-            orientation: quat_from_matrix(r),
-        }
+        Self { position, orientation: quat_from_matrix(r) }
     }
 
     /// `self⁻¹ · other`: the pose of `other` seen from `self` (both in the same parent frame).
     pub fn relative(&self, other: &Pose) -> Pose {
         let qi = quat_conj(self.orientation);
         let d = sub(other.position, self.position);
-        Pose {
-            position: quat_rotate(qi, d),
-            orientation: quat_normalize(quat_mul(qi, other.orientation)),
-        }
+        Pose { position: quat_rotate(qi, d), orientation: quat_normalize(quat_mul(qi, other.orientation)) }
     }
 }
 
@@ -107,36 +98,16 @@ pub fn quat_from_matrix(r: &[[f64; 3]; 3]) -> Quat {
     let tr = r[0][0] + r[1][1] + r[2][2];
     let q = if tr > 0.0 {
         let s = 2.0 * (tr + 1.0).sqrt();
-        [
-            (r[2][1] - r[1][2]) / s,
-            (r[0][2] - r[2][0]) / s,
-            (r[1][0] - r[0][1]) / s,
-            0.25 * s,
-        ]
+        [(r[2][1] - r[1][2]) / s, (r[0][2] - r[2][0]) / s, (r[1][0] - r[0][1]) / s, 0.25 * s]
     } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
         let s = 2.0 * (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt();
-        [
-            0.25 * s,
-            (r[0][1] + r[1][0]) / s,
-            (r[0][2] + r[2][0]) / s,
-            (r[2][1] - r[1][2]) / s,
-        ]
+        [0.25 * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s, (r[2][1] - r[1][2]) / s]
     } else if r[1][1] > r[2][2] {
         let s = 2.0 * (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt();
-        [
-            (r[0][1] + r[1][0]) / s,
-            0.25 * s,
-            (r[1][2] + r[2][1]) / s,
-            (r[0][2] - r[2][0]) / s,
-        ]
+        [(r[0][1] + r[1][0]) / s, 0.25 * s, (r[1][2] + r[2][1]) / s, (r[0][2] - r[2][0]) / s]
     } else {
         let s = 2.0 * (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt();
-        [
-            (r[0][2] + r[2][0]) / s,
-            (r[1][2] + r[2][1]) / s,
-            0.25 * s,
-            (r[1][0] - r[0][1]) / s,
-        ]
+        [(r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25 * s, (r[1][0] - r[0][1]) / s]
     };
     quat_normalize(q)
 }
@@ -171,10 +142,7 @@ mod nalgebra_conv {
         fn from(iso: &Isometry3<f64>) -> Self {
             let t = iso.translation.vector;
             let q = iso.rotation.quaternion();
-            Pose {
-                position: [t.x, t.y, t.z],
-                orientation: [q.i, q.j, q.k, q.w],
-            }
+            Pose { position: [t.x, t.y, t.z], orientation: [q.i, q.j, q.k, q.w] }
         }
     }
 
@@ -207,10 +175,7 @@ mod tests {
     fn slope_x_axis_points_up_the_hill_in_world() {
         let th = 30f64.to_radians();
         let q = slope_in_world(th);
-        assert!(close(
-            quat_rotate(q, [1.0, 0.0, 0.0]),
-            [th.cos(), 0.0, th.sin()]
-        ));
+        assert!(close(quat_rotate(q, [1.0, 0.0, 0.0]), [th.cos(), 0.0, th.sin()]));
         // Gravity in W, seen in S, is DESIGN's g_S(θ).
         let g_s = quat_rotate(quat_conj(q), [0.0, 0.0, -9.81]);
         assert!(close(g_s, [-9.81 * th.sin(), 0.0, -9.81 * th.cos()]));
@@ -218,12 +183,7 @@ mod tests {
 
     #[test]
     fn arrow_rotation_maps_x_onto_the_vector() {
-        for v in [
-            [0.0, 0.0, 3.0],
-            [-1.0, 0.0, 0.0],
-            [0.3, -0.4, 0.5],
-            [1.0, 0.0, 0.0],
-        ] {
+        for v in [[0.0, 0.0, 3.0], [-1.0, 0.0, 0.0], [0.3, -0.4, 0.5], [1.0, 0.0, 0.0]] {
             let d = quat_rotate(quat_x_to(v), [1.0, 0.0, 0.0]);
             let n = norm(v);
             assert!(close(d, [v[0] / n, v[1] / n, v[2] / n]), "{v:?} -> {d:?}");
@@ -244,17 +204,11 @@ mod tests {
             [cols[0][2], cols[1][2], cols[2][2]],
         ];
         let q2 = quat_from_matrix(&r);
-        let same = (0..4).all(|i| (q[i] - q2[i]).abs() < 1e-12)
-            || (0..4).all(|i| (q[i] + q2[i]).abs() < 1e-12);
+        let same =
+            (0..4).all(|i| (q[i] - q2[i]).abs() < 1e-12) || (0..4).all(|i| (q[i] + q2[i]).abs() < 1e-12);
         assert!(same);
-        let a = Pose {
-            position: [1.0, 2.0, 3.0],
-            orientation: q,
-        };
-        let b = Pose {
-            position: [0.5, -1.0, 2.0],
-            orientation: quat_normalize([0.1, 0.0, 0.9, 0.4]),
-        };
+        let a = Pose { position: [1.0, 2.0, 3.0], orientation: q };
+        let b = Pose { position: [0.5, -1.0, 2.0], orientation: quat_normalize([0.1, 0.0, 0.9, 0.4]) };
         let rel = a.relative(&b);
         // a ∘ rel == b
         let p = quat_rotate(a.orientation, rel.position);

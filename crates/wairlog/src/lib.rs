@@ -44,8 +44,8 @@ pub use geometry::{Pose, Quat, Vec3};
 pub use reader::{read, read_with, ReadOptions, RunInfo, SceneSnapshot, Series, WairLog};
 pub use scene::{LinkShape, LinkVisual, SceneFrame, SceneStyle};
 pub use series::{
-    BodySample, ConeSample, FootCone, FootGrf, GrfSample, JointSample, MpcSample, PlanSample,
-    ThrustSample, JOINT_NAMES, LEG_NAMES,
+    BodySample, ConeSample, FootCone, FootGrf, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample,
+    JOINT_NAMES, LEG_NAMES,
 };
 pub use topics::Topic;
 pub use writer::{ns_from_secs, LogOptions, LogWriter, RunEnd};

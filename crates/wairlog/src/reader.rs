@@ -16,9 +16,7 @@ use crate::error::Error;
 use crate::foxglove::SceneUpdate;
 use crate::geometry::{quat_rotate, Pose, Vec3};
 use crate::scene::{LinkShape, LinkVisual};
-use crate::series::{
-    BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample,
-};
+use crate::series::{BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample};
 use crate::topics::{Topic, RUN_METADATA};
 use crate::writer::RunEnd;
 
@@ -33,10 +31,7 @@ pub struct Series<T> {
 
 impl<T> Default for Series<T> {
     fn default() -> Self {
-        Self {
-            t_ns: Vec::new(),
-            samples: Vec::new(),
-        }
+        Self { t_ns: Vec::new(), samples: Vec::new() }
     }
 }
 
@@ -205,33 +200,20 @@ fn arrow_sample(a: &crate::foxglove::ArrowPrimitive, m_per_n: f64) -> ArrowSampl
     let len = a.shaft_length + a.head_length;
     let d = quat_rotate(pose.orientation, [1.0, 0.0, 0.0]);
     let k = if m_per_n > 0.0 { len / m_per_n } else { 0.0 };
-    ArrowSample {
-        tail: pose.position,
-        force: [d[0] * k, d[1] * k, d[2] * k],
-    }
+    ArrowSample { tail: pose.position, force: [d[0] * k, d[1] * k, d[2] * k] }
 }
 
 fn snapshot(u: &SceneUpdate) -> SceneSnapshot {
     let mut s = SceneSnapshot::default();
     for e in &u.entities {
-        let m_per_n = e
-            .meta("m_per_n")
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0);
+        let m_per_n = e.meta("m_per_n").and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
         match e.id.as_str() {
             "slope" => {
-                s.slope_rad = e
-                    .meta("slope_deg")
-                    .and_then(|v| v.parse::<f64>().ok())
-                    .unwrap_or(0.0)
-                    .to_radians();
+                s.slope_rad =
+                    e.meta("slope_deg").and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).to_radians();
             }
-            "feet" => s
-                .feet
-                .extend(e.spheres.iter().map(|p| Vec3::from(p.pose.position))),
-            "grf" => s
-                .grf
-                .extend(e.arrows.iter().map(|a| arrow_sample(a, m_per_n))),
+            "feet" => s.feet.extend(e.spheres.iter().map(|p| Vec3::from(p.pose.position))),
+            "grf" => s.grf.extend(e.arrows.iter().map(|a| arrow_sample(a, m_per_n))),
             "thrust" => s.thrust = e.arrows.first().map(|a| arrow_sample(a, m_per_n)),
             "plan" => {
                 if let Some(l) = e.lines.first() {
@@ -251,14 +233,11 @@ fn snapshot(u: &SceneUpdate) -> SceneSnapshot {
                     color,
                 };
                 if let Some(p) = e.cubes.first() {
-                    s.links
-                        .push(link(LinkShape::Box, p.pose.into(), p.size, c(p.color)));
+                    s.links.push(link(LinkShape::Box, p.pose.into(), p.size, c(p.color)));
                 } else if let Some(p) = e.spheres.first() {
-                    s.links
-                        .push(link(LinkShape::Sphere, p.pose.into(), p.size, c(p.color)));
+                    s.links.push(link(LinkShape::Sphere, p.pose.into(), p.size, c(p.color)));
                 } else if let Some(p) = e.cylinders.first() {
-                    s.links
-                        .push(link(LinkShape::Cylinder, p.pose.into(), p.size, c(p.color)));
+                    s.links.push(link(LinkShape::Cylinder, p.pose.into(), p.size, c(p.color)));
                 }
             }
         }
@@ -274,28 +253,15 @@ fn snapshot(u: &SceneUpdate) -> SceneSnapshot {
 /// [`Error::Decode`] if a wair message does not match its schema. All name the file.
 pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, Error> {
     let path = path.as_ref();
-    let buf = std::fs::read(path).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let not_mcap = |source| Error::NotMcap {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut log = WairLog {
-        path: path.to_path_buf(),
-        ..WairLog::default()
-    };
+    let buf = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let not_mcap = |source| Error::NotMcap { path: path.to_path_buf(), source };
+    let mut log = WairLog { path: path.to_path_buf(), ..WairLog::default() };
     if !buf.starts_with(mcap::MAGIC) {
         return Err(not_mcap(mcap::McapError::BadMagic));
     }
     // A file without a footer (killed writer) is read as far as it is intact.
     let has_footer = mcap::read::footer(&buf).is_ok();
-    let options = if has_footer {
-        Default::default()
-    } else {
-        mcap::read::Options::IgnoreEndMagic.into()
-    };
+    let options = if has_footer { Default::default() } else { mcap::read::Options::IgnoreEndMagic.into() };
     // Pass 1, top-level records: metadata (chunks are skipped, not decompressed).
     for rec in mcap::read::LinearReader::new_with_options(&buf, options).map_err(not_mcap)? {
         match rec {
@@ -314,11 +280,7 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
     let mut wair_channels = 0usize;
     if has_footer {
         if let Some(summary) = mcap::Summary::read(&buf).map_err(not_mcap)? {
-            wair_channels = summary
-                .channels
-                .values()
-                .filter(|c| is_wair_channel(c))
-                .count();
+            wair_channels = summary.channels.values().filter(|c| is_wair_channel(c)).count();
         }
     }
     for msg in mcap::MessageStream::new_with_options(&buf, options).map_err(not_mcap)? {
@@ -330,9 +292,7 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
             }
             Err(e) => return Err(not_mcap(e)),
         };
-        *log.message_counts
-            .entry(msg.channel.topic.clone())
-            .or_insert(0) += 1;
+        *log.message_counts.entry(msg.channel.topic.clone()).or_insert(0) += 1;
         if !is_wair_channel(&msg.channel) {
             continue;
         }
@@ -346,9 +306,7 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
             Topic::Scene => {
                 if opts.scene {
                     let u: SceneUpdate = decode(path, topic, t, d)?;
-                    log.scene
-                        .get_or_insert_with(Series::default)
-                        .push(t, snapshot(&u));
+                    log.scene.get_or_insert_with(Series::default).push(t, snapshot(&u));
                 }
             }
             Topic::Grf => push(&mut log.grf, path, topic, t, d)?,
@@ -369,14 +327,11 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
         }
     }
     if wair_channels == 0 && log.run.is_none() {
-        return Err(Error::NotWairLog {
-            path: path.to_path_buf(),
-        });
+        return Err(Error::NotWairLog { path: path.to_path_buf() });
     }
     Ok(log)
 }
 
 fn is_wair_channel(c: &mcap::Channel<'_>) -> bool {
-    Topic::from_name(&c.topic)
-        .is_some_and(|t| c.schema.as_ref().is_some_and(|s| s.name == t.schema_name()))
+    Topic::from_name(&c.topic).is_some_and(|t| c.schema.as_ref().is_some_and(|s| s.name == t.schema_name()))
 }

@@ -13,8 +13,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::foxglove::{
-    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms,
-    KeyValuePair, LinePrimitive, Pose as FxPose, SceneEntity, SceneUpdate, Time, Vector3,
+    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, KeyValuePair,
+    LinePrimitive, Pose as FxPose, SceneEntity, SceneUpdate, Time, Vector3,
 };
 use crate::geometry::{norm, quat_x_to, slope_in_world, Pose, Vec3, QUAT_IDENTITY};
 
@@ -112,19 +112,11 @@ const SLOPE_THICKNESS: f64 = 0.01;
 const GRID_STEP: f64 = 0.5;
 
 fn kv(key: &str, value: String) -> KeyValuePair {
-    KeyValuePair {
-        key: key.to_owned(),
-        value,
-    }
+    KeyValuePair { key: key.to_owned(), value }
 }
 
 fn entity(t: Time, id: String) -> SceneEntity {
-    SceneEntity {
-        timestamp: t,
-        frame_id: FRAME_SLOPE.to_owned(),
-        id,
-        ..SceneEntity::default()
-    }
+    SceneEntity { timestamp: t, frame_id: FRAME_SLOPE.to_owned(), id, ..SceneEntity::default() }
 }
 
 /// An arrow from `tail` along `v` (N) scaled by `m_per_n`; `None` if shorter than 1 mm.
@@ -135,11 +127,7 @@ fn arrow(tail: Vec3, v: Vec3, m_per_n: f64, color: [f64; 4]) -> Option<ArrowPrim
     }
     let head = (0.25 * len).min(0.04);
     Some(ArrowPrimitive {
-        pose: Pose {
-            position: tail,
-            orientation: quat_x_to(v),
-        }
-        .into(),
+        pose: Pose { position: tail, orientation: quat_x_to(v) }.into(),
         shaft_length: len - head,
         shaft_diameter: 0.008,
         head_length: head,
@@ -159,15 +147,10 @@ fn cone_color(cone_use: Option<f64>) -> [f64; 4] {
 
 fn slope_entity(t: Time, f: &SceneFrame, s: &SceneStyle) -> SceneEntity {
     let mut e = entity(t, "slope".to_owned());
-    e.metadata
-        .push(kv("slope_deg", format!("{}", f.slope_rad.to_degrees())));
+    e.metadata.push(kv("slope_deg", format!("{}", f.slope_rad.to_degrees())));
     e.cubes.push(CubePrimitive {
         pose: Pose {
-            position: [
-                s.slope_x0 + 0.5 * s.slope_length,
-                0.0,
-                -0.5 * SLOPE_THICKNESS,
-            ],
+            position: [s.slope_x0 + 0.5 * s.slope_length, 0.0, -0.5 * SLOPE_THICKNESS],
             orientation: QUAT_IDENTITY,
         }
         .into(),
@@ -215,29 +198,17 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
         match l.shape {
             LinkShape::Box => e.cubes.push(CubePrimitive { pose, size, color }),
             LinkShape::Sphere => e.spheres.push(CubePrimitive { pose, size, color }),
-            LinkShape::Cylinder => e.cylinders.push(CylinderPrimitive {
-                pose,
-                size,
-                bottom_scale: 1.0,
-                top_scale: 1.0,
-                color,
-            }),
+            LinkShape::Cylinder => {
+                e.cylinders.push(CylinderPrimitive { pose, size, bottom_scale: 1.0, top_scale: 1.0, color })
+            }
         }
         entities.push(e);
     }
     let mut feet = entity(t, "feet".to_owned());
     for (i, p) in f.feet.iter().enumerate() {
-        let color = if f.contact[i] {
-            [0.1, 0.1, 0.1, 1.0]
-        } else {
-            [0.6, 0.6, 0.6, 1.0]
-        };
+        let color = if f.contact[i] { [0.1, 0.1, 0.1, 1.0] } else { [0.6, 0.6, 0.6, 1.0] };
         feet.spheres.push(CubePrimitive {
-            pose: Pose {
-                position: *p,
-                orientation: QUAT_IDENTITY,
-            }
-            .into(),
+            pose: Pose { position: *p, orientation: QUAT_IDENTITY }.into(),
             size: [s.foot_diameter; 3].into(),
             color: color.into(),
         });
@@ -253,15 +224,8 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
     }
     entities.push(grf);
     let mut thrust = entity(t, "thrust".to_owned());
-    thrust
-        .metadata
-        .push(kv("m_per_n", format!("{}", s.m_per_n)));
-    thrust.arrows.extend(arrow(
-        f.body.position,
-        f.thrust,
-        s.m_per_n,
-        [0.2, 0.4, 1.0, 1.0],
-    ));
+    thrust.metadata.push(kv("m_per_n", format!("{}", s.m_per_n)));
+    thrust.arrows.extend(arrow(f.body.position, f.thrust, s.m_per_n, [0.2, 0.4, 1.0, 1.0]));
     entities.push(thrust);
     let mut plan = entity(t, "plan".to_owned());
     if f.planned_path.len() >= 2 {
@@ -277,10 +241,7 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
         });
     }
     entities.push(plan);
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities,
-    }
+    SceneUpdate { deletions: Vec::new(), entities }
 }
 
 fn transform(t: Time, parent: &str, child: &str, p: Pose) -> FrameTransform {
@@ -302,10 +263,7 @@ pub fn frame_transforms(t_ns: u64, f: &SceneFrame) -> FrameTransforms {
         t,
         FRAME_WORLD,
         FRAME_SLOPE,
-        Pose {
-            position: [0.0; 3],
-            orientation: slope_in_world(f.slope_rad),
-        },
+        Pose { position: [0.0; 3], orientation: slope_in_world(f.slope_rad) },
     ));
     transforms.push(transform(t, FRAME_SLOPE, FRAME_BODY, f.body));
     for l in &f.links {

@@ -13,8 +13,8 @@ pub const LEG_NAMES: [&str; 4] = ["FR", "FL", "HR", "HL"];
 /// Joint names by index, leg-major: per leg the frontal hip (about body x), the sagittal hip (about
 /// y) and the knee (about y).
 pub const JOINT_NAMES: [&str; 12] = [
-    "FR_hip_x", "FR_hip_y", "FR_knee", "FL_hip_x", "FL_hip_y", "FL_knee", "HR_hip_x", "HR_hip_y",
-    "HR_knee", "HL_hip_x", "HL_hip_y", "HL_knee",
+    "FR_hip_x", "FR_hip_y", "FR_knee", "FL_hip_x", "FL_hip_y", "FL_knee", "HR_hip_x", "HR_hip_y", "HR_knee",
+    "HL_hip_x", "HL_hip_y", "HL_knee",
 ];
 
 /// Measured contact force on one foot.
@@ -53,9 +53,7 @@ impl GrfSample {
             tangential: force[i][0].hypot(force[i][1]),
             position: position[i],
         };
-        Self {
-            feet: [foot(0), foot(1), foot(2), foot(3)],
-        }
+        Self { feet: [foot(0), foot(1), foot(2), foot(3)] }
     }
 }
 
@@ -84,15 +82,9 @@ pub struct ConeSample {
 impl ConeSample {
     /// From μ, contact flags and per-foot cone use.
     pub fn new(mu: f64, contact: [bool; 4], cone_use: [Option<f64>; 4]) -> Self {
-        let foot = |i: usize| FootCone {
-            leg: LEG_NAMES[i].to_owned(),
-            contact: contact[i],
-            cone_use: cone_use[i],
-        };
-        Self {
-            mu,
-            feet: [foot(0), foot(1), foot(2), foot(3)],
-        }
+        let foot =
+            |i: usize| FootCone { leg: LEG_NAMES[i].to_owned(), contact: contact[i], cone_use: cone_use[i] };
+        Self { mu, feet: [foot(0), foot(1), foot(2), foot(3)] }
     }
 }
 
@@ -111,11 +103,7 @@ impl ThrustSample {
     /// From the force (N, S) and the robot's weight `m g` (N).
     pub fn new(force: Vec3, weight_n: f64) -> Self {
         let n = norm(force);
-        Self {
-            force,
-            norm: n,
-            share_of_weight: if weight_n > 0.0 { n / weight_n } else { 0.0 },
-        }
+        Self { force, norm: n, share_of_weight: if weight_n > 0.0 { n / weight_n } else { 0.0 } }
     }
 }
 
@@ -135,12 +123,7 @@ pub struct JointSample {
 impl JointSample {
     /// From angles (rad), rates (rad/s) and torques (N·m), with the default [`JOINT_NAMES`].
     pub fn new(angle: [f64; 12], rate: [f64; 12], torque: [f64; 12]) -> Self {
-        Self {
-            names: JOINT_NAMES.iter().map(|s| (*s).to_owned()).collect(),
-            angle,
-            rate,
-            torque,
-        }
+        Self { names: JOINT_NAMES.iter().map(|s| (*s).to_owned()).collect(), angle, rate, torque }
     }
 }
 

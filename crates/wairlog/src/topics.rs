@@ -110,8 +110,8 @@ mod tests {
     #[test]
     fn schemas_are_json_titled_with_their_schema_name() {
         for t in Topic::ALL {
-            let v: serde_json::Value = serde_json::from_str(t.schema_text())
-                .unwrap_or_else(|e| panic!("{}: {e}", t.name()));
+            let v: serde_json::Value =
+                serde_json::from_str(t.schema_text()).unwrap_or_else(|e| panic!("{}: {e}", t.name()));
             assert_eq!(v["title"], t.schema_name(), "{}", t.name());
             assert_eq!(v["type"], "object");
             assert_eq!(Topic::from_name(t.name()), Some(t));

@@ -26,9 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 use crate::scene::{frame_transforms, scene_update, SceneFrame, SceneStyle};
-use crate::series::{
-    BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample,
-};
+use crate::series::{BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample};
 use crate::topics::{Topic, FORMAT, MESSAGE_ENCODING, RUN_METADATA, SCHEMA_ENCODING};
 
 /// Sim time in seconds → log time in nanoseconds (negative or non-finite times clamp to 0).
@@ -88,12 +86,8 @@ impl RunEnd {
     pub fn from_parts(status: &str, detail: &str) -> Option<Self> {
         Some(match status {
             "completed" => RunEnd::Completed,
-            "fell" => RunEnd::Fell {
-                reason: detail.to_owned(),
-            },
-            "error" => RunEnd::Error {
-                msg: detail.to_owned(),
-            },
+            "fell" => RunEnd::Fell { reason: detail.to_owned() },
+            "error" => RunEnd::Error { msg: detail.to_owned() },
             "interrupted" => RunEnd::Interrupted,
             "aborted" => RunEnd::Aborted,
             _ => return None,
@@ -114,10 +108,7 @@ pub struct LogOptions {
 
 impl Default for LogOptions {
     fn default() -> Self {
-        Self {
-            style: SceneStyle::default(),
-            compress: true,
-        }
+        Self { style: SceneStyle::default(), compress: true }
     }
 }
 
@@ -168,10 +159,7 @@ impl LogWriter {
     /// As [`LogWriter::create`]; [`Error::Write`] if the MCAP header cannot be written.
     pub fn create_with(path: impl AsRef<Path>, options: LogOptions) -> Result<Self, Error> {
         let path = path.as_ref().to_path_buf();
-        let create_err = |source| Error::Create {
-            path: path.clone(),
-            source,
-        };
+        let create_err = |source| Error::Create { path: path.clone(), source };
         if path.is_dir() {
             return Err(create_err(std::io::Error::other("it is a directory")));
         }
@@ -180,28 +168,18 @@ impl LogWriter {
         let opts = mcap::WriteOptions::new()
             .profile("")
             .library(concat!("wairlog ", env!("CARGO_PKG_VERSION")))
-            .compression(if options.compress {
-                Some(mcap::Compression::Zstd)
-            } else {
-                None
-            })
+            .compression(if options.compress { Some(mcap::Compression::Zstd) } else { None })
             .compression_threads(0);
-        let write_err = |source| Error::Write {
-            path: partial.clone(),
-            source,
-        };
-        let mut w = opts
-            .create(BufWriter::with_capacity(1 << 16, file))
-            .map_err(write_err)?;
+        let write_err = |source| Error::Write { path: partial.clone(), source };
+        let mut w = opts.create(BufWriter::with_capacity(1 << 16, file)).map_err(write_err)?;
         let mut channels = [0u16; Topic::ALL.len()];
         let no_meta = BTreeMap::new();
         for t in Topic::ALL {
             let schema = w
                 .add_schema(t.schema_name(), SCHEMA_ENCODING, t.schema_text().as_bytes())
                 .map_err(write_err)?;
-            channels[t.index()] = w
-                .add_channel(schema, t.name(), MESSAGE_ENCODING, &no_meta)
-                .map_err(write_err)?;
+            channels[t.index()] =
+                w.add_channel(schema, t.name(), MESSAGE_ENCODING, &no_meta).map_err(write_err)?;
         }
         Ok(Self {
             mcap: Some(w),
@@ -237,12 +215,7 @@ impl LogWriter {
         self.sequence[topic.index()]
     }
 
-    fn write_json<T: Serialize + ?Sized>(
-        &mut self,
-        topic: Topic,
-        t_ns: u64,
-        msg: &T,
-    ) -> Result<(), Error> {
+    fn write_json<T: Serialize + ?Sized>(&mut self, topic: Topic, t_ns: u64, msg: &T) -> Result<(), Error> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, msg).map_err(|source| Error::Encode {
             path: self.partial.clone(),
@@ -261,10 +234,7 @@ impl LogWriter {
             return Ok(());
         };
         w.write_to_known_channel(&header, &self.buf)
-            .map_err(|source| Error::Write {
-                path: self.partial.clone(),
-                source,
-            })?;
+            .map_err(|source| Error::Write { path: self.partial.clone(), source })?;
         self.sequence[i] = self.sequence[i].wrapping_add(1);
         self.last_ns = self.last_ns.max(t_ns);
         Ok(())
@@ -342,16 +312,10 @@ impl LogWriter {
         m.insert("format".to_owned(), FORMAT.to_owned());
         m.insert("status".to_owned(), end.status().to_owned());
         m.insert("detail".to_owned(), end.detail().to_owned());
-        m.insert(
-            "complete".to_owned(),
-            (!matches!(end, RunEnd::Aborted)).to_string(),
-        );
+        m.insert("complete".to_owned(), (!matches!(end, RunEnd::Aborted)).to_string());
         m.insert("end_time_ns".to_owned(), self.last_ns.to_string());
         m.insert("config".to_owned(), self.config.clone().unwrap_or_default());
-        Metadata {
-            name: RUN_METADATA.to_owned(),
-            metadata: m,
-        }
+        Metadata { name: RUN_METADATA.to_owned(), metadata: m }
     }
 
     /// Writes `wair.run`, the summary and the footer into the partial file and syncs it; leaves
@@ -361,18 +325,11 @@ impl LogWriter {
         let Some(mut w) = self.mcap.take() else {
             return Ok(());
         };
-        let write_err = |source| Error::Write {
-            path: self.partial.clone(),
-            source,
-        };
+        let write_err = |source| Error::Write { path: self.partial.clone(), source };
         w.write_metadata(&meta).map_err(write_err)?;
         w.finish().map_err(write_err)?;
-        let file = w
-            .into_inner()
-            .into_inner()
-            .map_err(|e| write_err(mcap::McapError::Io(e.into_error())))?;
-        file.sync_all()
-            .map_err(|e| write_err(mcap::McapError::Io(e)))?;
+        let file = w.into_inner().into_inner().map_err(|e| write_err(mcap::McapError::Io(e.into_error())))?;
+        file.sync_all().map_err(|e| write_err(mcap::McapError::Io(e)))?;
         Ok(())
     }
 

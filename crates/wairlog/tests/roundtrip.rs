@@ -25,10 +25,7 @@ fn tmpdir(name: &str) -> PathBuf {
 }
 
 fn frame(t: f64) -> SceneFrame {
-    let body = Pose {
-        position: [0.15 * t, 0.0, 0.2585],
-        orientation: [0.0, 0.0, 0.0, 1.0],
-    };
+    let body = Pose { position: [0.15 * t, 0.0, 0.2585], orientation: [0.0, 0.0, 0.0, 1.0] };
     let mut links = vec![LinkVisual {
         name: "torso".into(),
         shape: LinkShape::Box,
@@ -42,10 +39,7 @@ fn frame(t: f64) -> SceneFrame {
         links.push(LinkVisual {
             name: format!("{leg}_thigh"),
             shape: LinkShape::Cylinder,
-            pose: Pose {
-                position: [body.position[0] + x, y, 0.16],
-                orientation: [0.0, 0.0, 0.0, 1.0],
-            },
+            pose: Pose { position: [body.position[0] + x, y, 0.16], orientation: [0.0, 0.0, 0.0, 1.0] },
             size: [0.02, 0.02, 0.2],
             color: [0.8, 0.3, 0.1, 1.0],
         });
@@ -54,19 +48,12 @@ fn frame(t: f64) -> SceneFrame {
         slope_rad: SLOPE_DEG.to_radians(),
         body,
         links,
-        feet: [
-            [0.18, -0.045, 0.0],
-            [0.18, 0.045, 0.0],
-            [-0.22, -0.045, 0.0],
-            [-0.22, 0.045, 0.0],
-        ],
+        feet: [[0.18, -0.045, 0.0], [0.18, 0.045, 0.0], [-0.22, -0.045, 0.0], [-0.22, 0.045, 0.0]],
         contact: [true, false, false, true],
         grf: [[-5.0, 0.0, 20.0], [0.0; 3], [0.0; 3], [-4.0, 1.0, 18.0]],
         cone_use: [Some(0.3), None, None, Some(0.9)],
         thrust: [-20.0, 0.0, 5.0],
-        planned_path: (0..10)
-            .map(|k| [0.15 * (t + 0.05 * k as f64), 0.0, 0.2585])
-            .collect(),
+        planned_path: (0..10).map(|k| [0.15 * (t + 0.05 * k as f64), 0.0, 0.2585]).collect(),
     }
 }
 
@@ -76,25 +63,13 @@ fn write_all(w: &mut LogWriter) -> BTreeMap<&'static str, u64> {
         let t = k as f64 * 1e-3;
         let ns = ns_from_secs(t);
         let c = k % 250 < 125;
-        w.write_grf(
-            ns,
-            &GrfSample::new(
-                [c, !c, !c, c],
-                [[1.0, 2.0, 30.0]; 4],
-                [[0.1 * t, 0.0, 0.0]; 4],
-            ),
-        )
-        .unwrap();
-        w.write_cone_use(
-            ns,
-            &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]),
-        )
-        .unwrap();
-        w.write_thrust(ns, &ThrustSample::new([-30.0, 0.0, 10.0], 62.0))
+        w.write_grf(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0]; 4], [[0.1 * t, 0.0, 0.0]; 4]))
             .unwrap();
+        w.write_cone_use(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))
+            .unwrap();
+        w.write_thrust(ns, &ThrustSample::new([-30.0, 0.0, 10.0], 62.0)).unwrap();
         let q = [0.1 * k as f64; 12];
-        w.write_joints(ns, &JointSample::new(q, [0.5; 12], [1.5; 12]))
-            .unwrap();
+        w.write_joints(ns, &JointSample::new(q, [0.5; 12], [1.5; 12])).unwrap();
         w.write_body(
             ns,
             &BodySample {
@@ -112,12 +87,7 @@ fn write_all(w: &mut LogWriter) -> BTreeMap<&'static str, u64> {
         if k % 20 == 0 {
             w.write_mpc(
                 ns,
-                &MpcSample {
-                    solve_ms: 3.5,
-                    status: "Converged".into(),
-                    scp_iterations: 4,
-                    max_defect: 1e-7,
-                },
+                &MpcSample { solve_ms: 3.5, status: "Converged".into(), scp_iterations: 4, max_defect: 1e-7 },
             )
             .unwrap();
             w.write_plan(
@@ -149,10 +119,7 @@ fn write_log(dir: &Path, end: RunEnd) -> (PathBuf, BTreeMap<&'static str, u64>) 
     let mut w = LogWriter::create(&path).unwrap();
     w.set_config(r#"{"slope_deg":45.0,"seed":7}"#);
     let counts = write_all(&mut w);
-    assert!(
-        !path.exists(),
-        "the final name must not exist before finish"
-    );
+    assert!(!path.exists(), "the final name must not exist before finish");
     assert!(w.partial_path().exists());
     assert_eq!(w.finish(end).unwrap(), path);
     (path, counts)
@@ -168,9 +135,7 @@ fn check(schema: &Value, v: &Value, at: &str) -> Result<(), String> {
             .then_some(())
             .ok_or(format!("{at}: {v} matches no oneOf const"));
     }
-    let ty = schema["type"]
-        .as_str()
-        .ok_or(format!("{at}: schema without type"))?;
+    let ty = schema["type"].as_str().ok_or(format!("{at}: schema without type"))?;
     let ok = match ty {
         "object" => {
             let o = v.as_object().ok_or(format!("{at}: not an object"))?;
@@ -230,14 +195,7 @@ fn log_reads_back_through_the_mcap_crate() {
         .values()
         .map(|c| {
             let s = c.schema.as_ref().expect("every channel has a schema");
-            (
-                c.topic.clone(),
-                (
-                    c.message_encoding.clone(),
-                    s.name.clone(),
-                    s.encoding.clone(),
-                ),
-            )
+            (c.topic.clone(), (c.message_encoding.clone(), s.name.clone(), s.encoding.clone()))
         })
         .collect();
     let want_schema = [
@@ -254,18 +212,11 @@ fn log_reads_back_through_the_mcap_crate() {
     assert_eq!(topics.len(), want_schema.len());
     for (topic, schema) in want_schema {
         let (menc, sname, senc) = &topics[topic];
-        assert_eq!(
-            (menc.as_str(), sname.as_str(), senc.as_str()),
-            ("json", schema, "jsonschema")
-        );
+        assert_eq!((menc.as_str(), sname.as_str(), senc.as_str()), ("json", schema, "jsonschema"));
     }
     for s in summary.schemas.values() {
         let v: Value = serde_json::from_slice(&s.data).unwrap();
-        assert_eq!(
-            v["title"],
-            Value::from(s.name.clone()),
-            "schema text titled by its name"
-        );
+        assert_eq!(v["title"], Value::from(s.name.clone()), "schema text titled by its name");
     }
     let stats = summary.stats.as_ref().expect("statistics");
     let total: u64 = expected.values().sum();
@@ -280,10 +231,7 @@ fn log_reads_back_through_the_mcap_crate() {
             summary.channels[id].topic
         );
     }
-    assert_eq!(
-        stats.message_end_time,
-        ns_from_secs((STEPS - 1) as f64 * 1e-3)
-    );
+    assert_eq!(stats.message_end_time, ns_from_secs((STEPS - 1) as f64 * 1e-3));
 
     // Stream: count messages and decode the first of each topic as untyped JSON.
     let mut counted: BTreeMap<String, u64> = BTreeMap::new();
@@ -292,9 +240,7 @@ fn log_reads_back_through_the_mcap_crate() {
         let m = m.unwrap();
         *counted.entry(m.channel.topic.clone()).or_default() += 1;
         let v: Value = serde_json::from_slice(&m.data).unwrap();
-        first
-            .entry(m.channel.topic.clone())
-            .or_insert((m.log_time, v));
+        first.entry(m.channel.topic.clone()).or_insert((m.log_time, v));
     }
     for (topic, n) in &expected {
         assert_eq!(counted[*topic], *n, "{topic}");
@@ -316,41 +262,21 @@ fn log_reads_back_through_the_mcap_crate() {
     assert_eq!(tf[0]["timestamp"], serde_json::json!({"sec": 0, "nsec": 0}));
     // /scene: entities with the expected primitives.
     let ents = v("/scene")["entities"].as_array().unwrap();
-    let ent = |id: &str| {
-        ents.iter()
-            .find(|e| e["id"] == id)
-            .unwrap_or_else(|| panic!("entity {id}"))
-    };
+    let ent = |id: &str| ents.iter().find(|e| e["id"] == id).unwrap_or_else(|| panic!("entity {id}"));
     assert_eq!(ent("slope")["frame_id"], "slope");
     assert_eq!(ent("slope")["cubes"].as_array().unwrap().len(), 1);
-    assert_eq!(
-        ent("grf")["arrows"].as_array().unwrap().len(),
-        2,
-        "two stance feet"
-    );
+    assert_eq!(ent("grf")["arrows"].as_array().unwrap().len(), 2, "two stance feet");
     let shaft = ent("grf")["arrows"][0]["shaft_length"].as_f64().unwrap();
     let head = ent("grf")["arrows"][0]["head_length"].as_f64().unwrap();
-    assert!(
-        (shaft + head - 0.01 * (25.0f64 + 400.0).sqrt()).abs() < 1e-9,
-        "0.01 m/N"
-    );
+    assert!((shaft + head - 0.01 * (25.0f64 + 400.0).sqrt()).abs() < 1e-9, "0.01 m/N");
     assert_eq!(ent("thrust")["arrows"].as_array().unwrap().len(), 1);
     assert_eq!(ent("feet")["spheres"].as_array().unwrap().len(), 4);
-    assert_eq!(
-        ent("link/FR_thigh")["cylinders"].as_array().unwrap().len(),
-        1
-    );
-    assert_eq!(
-        ent("plan")["lines"][0]["points"].as_array().unwrap().len(),
-        10
-    );
+    assert_eq!(ent("link/FR_thigh")["cylinders"].as_array().unwrap().len(), 1);
+    assert_eq!(ent("plan")["lines"][0]["points"].as_array().unwrap().len(), 10);
     // Series.
     assert_eq!(v("/grf")["feet"][0]["normal"], 30.0);
     assert_eq!(v("/grf")["feet"][3]["leg"], "HL");
-    assert!(
-        v("/cone_use")["feet"][1].get("cone_use").is_none(),
-        "unmeasured: absent"
-    );
+    assert!(v("/cone_use")["feet"][1].get("cone_use").is_none(), "unmeasured: absent");
     assert_eq!(v("/cone_use")["feet"][0]["cone_use"], 0.4);
     let share = v("/thrust")["share_of_weight"].as_f64().unwrap();
     assert!((share - (1000.0f64).sqrt() / 62.0).abs() < 1e-12);
@@ -382,10 +308,7 @@ fn log_reads_back_through_the_mcap_crate() {
     assert_eq!(snap.links.len(), 5);
     assert!((snap.slope_rad - SLOPE_DEG.to_radians()).abs() < 1e-12);
     let f = snap.grf[0].force;
-    assert!(
-        (f[0] + 5.0).abs() < 1e-9 && (f[2] - 20.0).abs() < 1e-9,
-        "{f:?}"
-    );
+    assert!((f[0] + 5.0).abs() < 1e-9 && (f[2] - 20.0).abs() < 1e-9, "{f:?}");
     let th = snap.thrust.unwrap().force;
     assert!((th[0] + 20.0).abs() < 1e-9 && (th[2] - 5.0).abs() < 1e-9);
     let _ = std::fs::remove_dir_all(&dir);
@@ -417,18 +340,12 @@ fn drop_without_finish_leaves_a_complete_partial_file() {
         panic!("simulated failure inside the loop");
     });
     assert!(result.is_err());
-    assert!(
-        !path.exists(),
-        "an unfinished run must not appear under the final name"
-    );
+    assert!(!path.exists(), "an unfinished run must not appear under the final name");
     let buf = std::fs::read(&partial).unwrap();
     mcap::read::footer(&buf).expect("footer present");
     let summary = mcap::Summary::read(&buf).unwrap().expect("summary present");
     assert_eq!(summary.stats.unwrap().message_count, write_all_total());
-    assert_eq!(
-        mcap::MessageStream::new(&buf).unwrap().count() as u64,
-        write_all_total()
-    );
+    assert_eq!(mcap::MessageStream::new(&buf).unwrap().count() as u64, write_all_total());
     let run = run_record(&buf);
     assert_eq!(run["status"], "aborted");
     assert_eq!(run["complete"], "false");
@@ -446,20 +363,15 @@ fn end_statuses_are_recorded() {
     let dir = tmpdir("status");
     for (i, end) in [
         RunEnd::Interrupted,
-        RunEnd::Error {
-            msg: "QP setup failed".into(),
-        },
-        RunEnd::Fell {
-            reason: "torso touched the slope".into(),
-        },
+        RunEnd::Error { msg: "QP setup failed".into() },
+        RunEnd::Fell { reason: "torso touched the slope".into() },
     ]
     .into_iter()
     .enumerate()
     {
         let path = dir.join(format!("run{i}.mcap"));
         let mut w = LogWriter::create(&path).unwrap();
-        w.write_thrust(5, &ThrustSample::new([0.0, 0.0, 1.0], 62.0))
-            .unwrap();
+        w.write_thrust(5, &ThrustSample::new([0.0, 0.0, 1.0], 62.0)).unwrap();
         w.finish(end.clone()).unwrap();
         let buf = std::fs::read(&path).unwrap();
         mcap::read::footer(&buf).expect("footer");
@@ -493,18 +405,11 @@ fn reader_errors_name_the_file() {
     // A valid MCAP that is not a wair log.
     let foreign = dir.join("foreign.mcap");
     {
-        let mut w = mcap::Writer::new(std::io::BufWriter::new(
-            std::fs::File::create(&foreign).unwrap(),
-        ))
-        .unwrap();
+        let mut w =
+            mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&foreign).unwrap())).unwrap();
         let s = w.add_schema("other.Thing", "jsonschema", b"{}").unwrap();
         let c = w.add_channel(s, "/grf", "json", &BTreeMap::new()).unwrap();
-        let h = mcap::records::MessageHeader {
-            channel_id: c,
-            sequence: 0,
-            log_time: 1,
-            publish_time: 1,
-        };
+        let h = mcap::records::MessageHeader { channel_id: c, sequence: 0, log_time: 1, publish_time: 1 };
         w.write_to_known_channel(&h, b"{\"x\":1}").unwrap();
         w.finish().unwrap();
     }

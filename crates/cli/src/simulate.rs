@@ -1,0 +1,356 @@
+//! `wair-cli simulate`, `sweep` and `config`: closed-loop runs.
+use crate::InputError;
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use wair::{GaitKind, RunHooks, Scenario, Summary};
+
+/// Flags shared by `simulate` and `sweep`; each overrides the config file.
+#[derive(Args, Debug, Clone, Default)]
+pub struct ScenarioFlags {
+    /// Scenario TOML (every field optional; see `wair-cli config --print-default`).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Gait: trot or crawl.
+    #[arg(long)]
+    gait: Option<String>,
+    /// Distance to climb along the slope (m).
+    #[arg(long)]
+    distance: Option<f64>,
+    /// Time cap (s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Commanded speed up the slope (m/s).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Plant friction coefficient μ.
+    #[arg(long)]
+    mu: Option<f64>,
+    /// Planning friction coefficient μ_plan.
+    #[arg(long)]
+    mu_plan: Option<f64>,
+    /// Thrusters off.
+    #[arg(long)]
+    no_thrust: bool,
+    /// Seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// MPC rate (Hz).
+    #[arg(long)]
+    mpc_rate: Option<f64>,
+    /// No computational delay (plans act in the tick they are computed).
+    #[arg(long)]
+    no_delay: bool,
+    /// Write no MCAP log.
+    #[arg(long)]
+    no_log: bool,
+}
+
+impl ScenarioFlags {
+    fn scenario(&self) -> Result<Scenario> {
+        let mut s = match &self.config {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .map_err(|e| InputError(format!("--config {}: {e}", p.display())))?;
+                Scenario::from_toml(&text).map_err(|e| InputError(format!("{}: {e}", p.display())))?
+            }
+            None => Scenario::default(),
+        };
+        if let Some(g) = &self.gait {
+            s.gait = match g.as_str() {
+                "trot" => GaitKind::Trot,
+                "crawl" => GaitKind::Crawl,
+                other => return Err(InputError(format!("--gait {other:?}: expected trot or crawl")).into()),
+            };
+        }
+        let set = |dst: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *dst = v;
+            }
+        };
+        set(&mut s.distance_m, self.distance);
+        set(&mut s.duration_s, self.duration);
+        set(&mut s.speed_mps, self.speed);
+        set(&mut s.mu, self.mu);
+        set(&mut s.mu_plan, self.mu_plan);
+        set(&mut s.mpc_rate_hz, self.mpc_rate);
+        if let Some(seed) = self.seed {
+            s.seed = seed;
+        }
+        if self.no_thrust {
+            s.thrust = false;
+        }
+        if self.no_delay {
+            s.delay = false;
+        }
+        if self.no_log {
+            s.output.no_log = true;
+        }
+        Ok(s)
+    }
+}
+
+/// Arguments of `wair-cli simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Slope angle θ (deg).
+    #[arg(long)]
+    slope: Option<f64>,
+    #[command(flatten)]
+    flags: ScenarioFlags,
+    /// MCAP log path (default wair-<slope>deg.mcap).
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Summary JSON path (default wair-<slope>deg.summary.json).
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    // A second Ctrl-C while the log is being finished is ignored; the run stops at the next step.
+    let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+    flag
+}
+
+fn config_error(e: wair::RunError) -> anyhow::Error {
+    match e {
+        wair::RunError::Config(_)
+        | wair::RunError::Plant(_)
+        | wair::RunError::Mpc(_)
+        | wair::RunError::Model(_) => InputError(e.to_string()).into(),
+        other => other.into(),
+    }
+}
+
+/// Runs `wair-cli simulate`.
+pub fn simulate(a: SimulateArgs) -> Result<()> {
+    let mut s = a.flags.scenario()?;
+    if let Some(slope) = a.slope {
+        s.slope_deg = slope;
+    }
+    if a.log.is_some() {
+        s.output.mcap = a.log.clone();
+    }
+    if a.summary.is_some() {
+        s.output.summary = a.summary.clone();
+    }
+    s.validate().map_err(config_error)?;
+    let flag = interrupt_flag();
+    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new((s.duration_s * 10.0) as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} sim {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let progress = |t: f64, climbed: f64| {
+        bar.set_position((t * 10.0) as u64);
+        bar.set_message(format!("{t:.1} s, climbed {climbed:.2} m"));
+    };
+    let hooks = RunHooks { progress: Some(&progress), interrupt: Some(&flag) };
+    let out = wair::run(&s, &hooks).map_err(config_error)?;
+    bar.finish_and_clear();
+    println!(
+        "WAIR closed loop — {}° slope, {}, thrust {}",
+        s.slope_deg,
+        s.gait.name(),
+        if s.thrust { "on" } else { "off" }
+    );
+    print!("{}", out.summary.table());
+    if let Some(p) = &out.log {
+        println!("  log                    {}", p.display());
+    }
+    println!("  summary                {}", s.summary_path().display());
+    if out.summary.end == "interrupted" {
+        return Err(anyhow::anyhow!("interrupted"));
+    }
+    Ok(())
+}
+
+/// Arguments of `wair-cli sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Slope angles (deg), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0])]
+    slopes: Vec<f64>,
+    /// Parallel jobs (default: number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only shard i of n (`i/n`, 0-based): slope j belongs to shard j mod n.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Output directory for logs, summaries and the table.
+    #[arg(long, default_value = "sweep")]
+    out: PathBuf,
+    #[command(flatten)]
+    flags: ScenarioFlags,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let bad = || InputError(format!("--shard {s:?}: expected i/n with 0 <= i < n"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad().into());
+    }
+    Ok((i, n))
+}
+
+/// Runs `wair-cli sweep`.
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    let base = a.flags.scenario()?;
+    let (shard, shards) = match &a.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    std::fs::create_dir_all(&a.out).map_err(|e| InputError(format!("--out {}: {e}", a.out.display())))?;
+    let scenarios: Vec<Scenario> = a
+        .slopes
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| j % shards == shard)
+        .map(|(_, &slope)| {
+            let mut s = base.clone();
+            s.slope_deg = slope;
+            s.output.mcap =
+                if base.output.no_log { None } else { Some(a.out.join(format!("{}.mcap", s.stem()))) };
+            s.output.summary = Some(a.out.join(format!("{}.summary.json", s.stem())));
+            s
+        })
+        .collect();
+    for s in &scenarios {
+        s.validate().map_err(config_error)?;
+    }
+    let flag = interrupt_flag();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.unwrap_or(0))
+        .build()
+        .context("building the thread pool")?;
+    let bar = ProgressBar::new(scenarios.len() as u64);
+    let results: Vec<(f64, Result<Summary, String>)> = pool.install(|| {
+        scenarios
+            .par_iter()
+            .map(|s| {
+                let hooks = RunHooks { progress: None, interrupt: Some(&flag) };
+                let r = wair::run(s, &hooks).map(|o| o.summary).map_err(|e| e.to_string());
+                bar.inc(1);
+                (s.slope_deg, r)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut ok: Vec<Summary> = Vec::new();
+    let mut failures = 0;
+    for (slope, r) in &results {
+        match r {
+            Ok(s) => ok.push(s.clone()),
+            Err(e) => {
+                failures += 1;
+                eprintln!("slope {slope}°: {e}");
+            }
+        }
+    }
+    let table = sweep_table(&ok);
+    print!("{table}");
+    let suffix = if shards > 1 { format!("-shard{shard}of{shards}") } else { String::new() };
+    let csv_path = a.out.join(format!("sweep{suffix}.csv"));
+    std::fs::write(&csv_path, sweep_csv(&ok)).with_context(|| format!("writing {}", csv_path.display()))?;
+    let json_path = a.out.join(format!("sweep{suffix}.json"));
+    std::fs::write(&json_path, serde_json::to_string_pretty(&ok)? + "\n")
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    println!("table: {} and {}", csv_path.display(), json_path.display());
+    if failures > 0 {
+        anyhow::bail!("{failures} run(s) failed");
+    }
+    Ok(())
+}
+
+const COLUMNS: [&str; 12] = [
+    "slope_deg",
+    "climbed_m",
+    "fell",
+    "max_cone_use",
+    "p99_cone_use",
+    "max_slip_mm",
+    "mean_thrust_n",
+    "thrust_share",
+    "peak_joint_torque_nm",
+    "mpc_ms_p50",
+    "mpc_ms_p99",
+    "real_time_factor",
+];
+
+fn row(s: &Summary) -> [String; 12] {
+    [
+        format!("{}", s.slope_deg),
+        format!("{:.3}", s.climbed_m),
+        if s.fell { format!("yes: {}", s.fall_reason) } else { "no".into() },
+        format!("{:.3}", s.max_cone_use),
+        format!("{:.3}", s.p99_cone_use),
+        format!("{:.2}", s.max_slip_m * 1e3),
+        format!("{:.2}", s.mean_thrust_n),
+        format!("{:.3}", s.thrust_share),
+        format!("{:.2}", s.peak_joint_torque_nm),
+        format!("{:.2}", s.mpc_ms_p50),
+        format!("{:.2}", s.mpc_ms_p99),
+        format!("{:.2}", s.real_time_factor),
+    ]
+}
+
+/// The sweep as a Markdown table.
+pub fn sweep_table(rows: &[Summary]) -> String {
+    let mut s = format!("| {} |\n|{}\n", COLUMNS.join(" | "), "---|".repeat(COLUMNS.len()));
+    for r in rows {
+        s.push_str(&format!("| {} |\n", row(r).join(" | ")));
+    }
+    s
+}
+
+fn sweep_csv(rows: &[Summary]) -> String {
+    let mut s = COLUMNS.join(",") + "\n";
+    for r in rows {
+        let cells: Vec<String> =
+            row(r).iter().map(|c| if c.contains(',') { format!("\"{c}\"") } else { c.clone() }).collect();
+        s.push_str(&(cells.join(",") + "\n"));
+    }
+    s
+}
+
+/// Arguments of `wair-cli config`.
+#[derive(Args, Debug)]
+pub struct ConfigArgs {
+    /// Print the full default scenario as TOML.
+    #[arg(long)]
+    print_default: bool,
+    /// Check a scenario file and print it with every default filled in.
+    #[arg(long)]
+    check: Option<PathBuf>,
+}
+
+/// Runs `wair-cli config`.
+pub fn config(a: ConfigArgs) -> Result<()> {
+    if let Some(p) = &a.check {
+        let flags = ScenarioFlags { config: Some(p.clone()), ..Default::default() };
+        let s = flags.scenario()?;
+        s.validate().map_err(config_error)?;
+        print!("{}", toml::to_string_pretty(&s)?);
+        return Ok(());
+    }
+    if a.print_default {
+        println!("# wair scenario: every field is optional; this is the full default (the 45° WAIR climb).");
+        println!(
+            "# Shared quantities (slope, friction, thrust, gait, speed, robot, seed) are set at the top"
+        );
+        println!("# level only; the same fields inside [plant] and [mpc] must stay at these defaults.");
+        print!("{}", Scenario::default_toml());
+        return Ok(());
+    }
+    Err(InputError("wair-cli config: use --print-default or --check FILE".into()).into())
+}

@@ -1,0 +1,77 @@
+//! Receding horizon: off-grid tick times (first interval shortened to the knot grid), warm
+//! starts along a closed sequence, perturbed estimates.
+
+use colloc::{Mpc, MpcSettings, PlanSample, ScpStatus};
+use hrom::layout::{self, standing_state};
+use hrom::{Model, Params};
+use nalgebra::Vector3;
+
+#[test]
+fn off_grid_ticks_and_perturbed_estimates() {
+    let p = Params::husky();
+    let model = Model::new(p, 45f64.to_radians()).unwrap();
+    let settings = MpcSettings::default();
+    let h = settings.problem.h();
+    let mut mpc = Mpc::new(model, settings).unwrap();
+    let mut x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
+    let mut s = PlanSample::default();
+    let dt = 0.02; // 50 Hz, not a multiple of h = 62.5 ms
+    let mut worst_first = 0.0f64;
+    let gait = mpc.settings().problem.gait;
+    for i in 0..40 {
+        let t = i as f64 * dt;
+        let plan = mpc.tick(t, &x).unwrap();
+        let r = plan.report;
+        assert!(
+            !matches!(r.status, ScpStatus::QpFailed | ScpStatus::TrustRegionCollapsed),
+            "tick {i}: {r:?}"
+        );
+        assert_eq!(plan.t[0], t);
+        let k1 = plan.t[1] / h;
+        assert!((k1 - k1.round()).abs() < 1e-9, "knot 1 off grid: {}", plan.t[1]);
+        assert!(plan.t[1] > t);
+        // planned stance at t matches the gait
+        plan.sample(t + 1e-6, &mut s);
+        for leg in 0..4 {
+            assert_eq!(s.stance[leg], gait.in_stance(leg, t + 1e-6));
+        }
+        let rep = plan.report;
+        // next estimate: the plan's prediction plus a small perturbation of the body velocity
+        plan.sample(t + dt, &mut s);
+        x = s.x;
+        let v = layout::velocity(&x) + Vector3::new(0.01 * (i as f64).sin(), 0.0, 0.0);
+        layout::set_velocity(&mut x, &v);
+        if i > 5 {
+            worst_first = worst_first.max(rep.max_defect);
+        }
+    }
+    println!("max defect over off-grid ticks: {worst_first:.2e}");
+    assert!(worst_first < 1.0);
+}
+
+/// Plant-like estimates: tilted body, feet slightly in the ground, off-grid start time; after a
+/// reset the MPC cold-starts again.
+#[test]
+fn perturbed_start_and_reset() {
+    let p = Params::husky();
+    let model = Model::new(p, 30f64.to_radians()).unwrap();
+    let mut mpc = Mpc::new(model, MpcSettings::default()).unwrap();
+    let mut x = standing_state(&Vector3::new(0.05, -0.02, 0.301), p.nominal_height() - 0.003);
+    let r = hrom::so3::exp(&Vector3::new(0.03, -0.02, 0.01));
+    layout::set_rotation(&mut x, &r);
+    layout::set_omega(&mut x, &Vector3::new(0.2, -0.1, 0.05));
+    let t0 = 0.137;
+    let plan = mpc.tick(t0, &x).unwrap();
+    println!("cold start from a perturbed state: {:?}", plan.report);
+    assert_eq!(plan.report.status, ScpStatus::Converged, "{:?}", plan.report);
+    let mut s = PlanSample::default();
+    for i in 1..10 {
+        let t = t0 + 0.05 * i as f64;
+        mpc.sample(t, &mut s);
+        let rep = mpc.tick(t, &s.x).unwrap().report;
+        assert!(!matches!(rep.status, ScpStatus::QpFailed), "{rep:?}");
+    }
+    mpc.reset();
+    let rep = mpc.tick(1.0, &x).unwrap().report;
+    assert_eq!(rep.status, ScpStatus::Converged, "{rep:?}");
+}

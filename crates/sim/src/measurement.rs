@@ -1,0 +1,124 @@
+//! What the plant reports: torso pose and twist, joint angles and rates, per-foot kinematics and
+//! the contact force read from Rapier's solver.
+use crate::error::SimError;
+use crate::plant::LegJoints;
+use crate::projection::{project_to_hrom, LegGeometry, TorsoState};
+use hrom::{State, N_LEGS};
+use nalgebra::{Matrix3, Vector3};
+
+/// One foot as sensed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootState {
+    /// Foot point (ball centre) in S (m).
+    pub position: Vector3<f64>,
+    /// Foot point velocity in S (m/s).
+    pub velocity: Vector3<f64>,
+    /// Contact point of the ball with the slope plane, S (m): `position − (0, 0, foot_radius)`.
+    /// This is where the contact force acts (use it for moment balances).
+    pub contact_point: Vector3<f64>,
+    /// Contact force the ground applied on the foot during the last step, S frame (N), from the
+    /// solver's impulses / dt.
+    pub force: Vector3<f64>,
+    /// Normal component `f_n = force · z` (N; ≥ 0 from the solver).
+    pub normal_force: f64,
+    /// Tangential component `(f_x, f_y, 0)` in S (N).
+    pub tangential_force: Vector3<f64>,
+    /// Whether the solver applied a positive normal impulse on the foot in the last step.
+    pub contact: bool,
+}
+
+impl Default for FootState {
+    fn default() -> Self {
+        Self {
+            position: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            contact_point: Vector3::zeros(),
+            force: Vector3::zeros(),
+            normal_force: 0.0,
+            tangential_force: Vector3::zeros(),
+            contact: false,
+        }
+    }
+}
+
+impl FootState {
+    /// Sets the contact force and its normal and tangential components.
+    pub fn set_force(&mut self, f: Vector3<f64>) {
+        self.force = f;
+        self.normal_force = f.z;
+        self.tangential_force = Vector3::new(f.x, f.y, 0.0);
+    }
+}
+
+/// A plant measurement: the true state ([`crate::Plant::measurement`]) or the sensed one with noise
+/// ([`crate::Plant::sense`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Simulation time (s).
+    pub t: f64,
+    /// Torso attitude `R` (body → S).
+    pub rotation: Matrix3<f64>,
+    /// Torso COM position in S (m).
+    pub position: Vector3<f64>,
+    /// Torso angular velocity, body frame (rad/s).
+    pub omega: Vector3<f64>,
+    /// Torso COM velocity in S (m/s).
+    pub velocity: Vector3<f64>,
+    /// Joint angles per leg `(frontal, sagittal, knee)` (rad).
+    pub q: LegJoints,
+    /// Joint rates per leg (rad/s).
+    pub qd: LegJoints,
+    /// Feet, legs 0 FR, 1 FL, 2 HR, 3 HL.
+    pub feet: [FootState; N_LEGS],
+    /// Whether the torso box touched the ground in the last step (a fall).
+    pub torso_contact: bool,
+}
+
+impl Default for Measurement {
+    fn default() -> Self {
+        Self {
+            t: 0.0,
+            rotation: Matrix3::identity(),
+            position: Vector3::zeros(),
+            omega: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            q: [Vector3::zeros(); N_LEGS],
+            qd: [Vector3::zeros(); N_LEGS],
+            feet: [FootState::default(); N_LEGS],
+            torso_contact: false,
+        }
+    }
+}
+
+impl Measurement {
+    /// Sum of the feet's normal forces (N).
+    pub fn total_normal_force(&self) -> f64 {
+        self.feet.iter().map(|f| f.normal_force).sum()
+    }
+
+    /// Sum of the feet's contact forces, S frame (N).
+    pub fn total_force(&self) -> Vector3<f64> {
+        self.feet.iter().map(|f| f.force).sum()
+    }
+
+    /// Projection to the HROM state (DESIGN §6): legs from the foot relative to the hip via HROM's
+    /// IK, leg rates through the leg Jacobians, torso pose and twist directly.
+    pub fn hrom_state(&self, geom: &LegGeometry, x: &mut State) -> Result<(), SimError> {
+        let torso = TorsoState {
+            rotation: &self.rotation,
+            position: &self.position,
+            omega: &self.omega,
+            velocity: &self.velocity,
+        };
+        project_to_hrom(geom, &torso, &self.q, &self.qd, x)
+    }
+}
+
+/// Pose of one rigid body of the robot, S frame (for logs and visualisation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyPose {
+    /// Origin of the body's frame in S (m): torso COM, hip point, hip point, knee.
+    pub position: Vector3<f64>,
+    /// Attitude (body → S).
+    pub rotation: Matrix3<f64>,
+}

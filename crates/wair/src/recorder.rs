@@ -1,0 +1,147 @@
+//! Turns plant measurements and plans into wairlog messages (MCAP for Foxglove).
+use colloc::Plan;
+use nalgebra::{Matrix3, Vector3};
+use sim::{Measurement, Plant, PlantInput};
+use wairlog::{
+    BodySample, ConeSample, GrfSample, JointSample, LinkShape, LinkVisual, LogWriter, MpcSample, Pose,
+    SceneFrame, ThrustSample,
+};
+
+fn v3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn rows(r: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]
+}
+
+/// Roll, pitch, yaw (rad) of `R = R_z(yaw) R_y(pitch) R_x(roll)`.
+pub fn rpy(r: &Matrix3<f64>) -> [f64; 3] {
+    let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])]
+}
+
+const LEG_NAMES: [&str; 4] = ["FR", "FL", "HR", "HL"];
+
+/// Writes the series and scene of a run at the configured rates.
+pub struct Recorder {
+    writer: LogWriter,
+    scene: SceneFrame,
+    weight_n: f64,
+    mu: f64,
+}
+
+impl Recorder {
+    /// Wraps an open writer.
+    pub fn new(writer: LogWriter, plant: &Plant, mu: f64) -> Self {
+        let p = plant.params();
+        let weight_n = plant.total_mass() * p.gravity;
+        let mut scene = SceneFrame { slope_rad: plant.slope(), ..Default::default() };
+        let half = sim::plant::TORSO_HALF_EXTENTS;
+        scene.links.push(LinkVisual {
+            name: "torso".into(),
+            shape: LinkShape::Box,
+            pose: Pose::default(),
+            size: [2.0 * half[0], 2.0 * half[1], 2.0 * half[2]],
+            color: [0.25, 0.3, 0.35, 1.0],
+        });
+        let g = plant.geometry();
+        for name in LEG_NAMES {
+            scene.links.push(LinkVisual {
+                name: format!("{name}_hip"),
+                shape: LinkShape::Sphere,
+                pose: Pose::default(),
+                size: [0.04, 0.04, 0.04],
+                color: [0.8, 0.5, 0.1, 1.0],
+            });
+            for (part, len) in [("thigh", g.thigh), ("shin", g.shin)] {
+                scene.links.push(LinkVisual {
+                    name: format!("{name}_{part}"),
+                    shape: LinkShape::Cylinder,
+                    pose: Pose::default(),
+                    size: [0.02, 0.02, len],
+                    color: [0.1, 0.1, 0.12, 1.0],
+                });
+            }
+        }
+        Self { writer, scene, weight_n, mu }
+    }
+
+    /// Stores the run configuration (JSON) in the log's metadata.
+    pub fn set_config(&mut self, json: String) {
+        self.writer.set_config(json);
+    }
+
+    /// The series of one instant: GRF, cone use, thrust, joints, body.
+    pub fn series(&mut self, m: &Measurement, applied: &PlantInput, x0: f64) -> Result<(), wairlog::Error> {
+        let t = wairlog::ns_from_secs(m.t);
+        let contact = m.feet.map(|f| f.contact);
+        let force = m.feet.map(|f| v3(&f.force));
+        let pos = m.feet.map(|f| v3(&f.contact_point));
+        self.writer.write_grf(t, &GrfSample::new(contact, force, pos))?;
+        let cone = m.feet.map(|f| if f.contact { sim::cone_use(&f.force, self.mu) } else { None });
+        self.writer.write_cone_use(t, &ConeSample::new(self.mu, contact, cone))?;
+        self.writer.write_thrust(t, &ThrustSample::new(v3(&applied.thrust), self.weight_n))?;
+        let flat = |j: &sim::LegJoints| -> [f64; 12] { core::array::from_fn(|i| j[i / 3][i % 3]) };
+        self.writer.write_joints(t, &JointSample::new(flat(&m.q), flat(&m.qd), flat(&applied.torque)))?;
+        let body = BodySample {
+            position: v3(&m.position),
+            rpy: rpy(&m.rotation),
+            velocity: v3(&m.velocity),
+            omega: v3(&m.omega),
+            speed_along_slope: m.velocity.x,
+        };
+        let _ = x0;
+        self.writer.write_body(t, &body)
+    }
+
+    /// The 3D scene of one instant, with the planned body path of `plan`.
+    pub fn scene(
+        &mut self,
+        plant: &Plant,
+        m: &Measurement,
+        applied: &PlantInput,
+        plan: Option<&Plan>,
+    ) -> Result<(), wairlog::Error> {
+        let poses = plant.body_poses();
+        let g = plant.geometry();
+        let f = &mut self.scene;
+        f.body = Pose::from_position_matrix(v3(&m.position), &rows(&m.rotation));
+        for (i, (link, pose)) in f.links.iter_mut().zip(poses.iter()).enumerate() {
+            // Thigh and shin bodies have their origin at the proximal joint and extend along −z.
+            let centre = match i % 3 {
+                2 if i > 0 => pose.position + pose.rotation * Vector3::new(0.0, 0.0, -0.5 * g.thigh),
+                0 if i > 0 => pose.position + pose.rotation * Vector3::new(0.0, 0.0, -0.5 * g.shin),
+                _ => pose.position,
+            };
+            link.pose = Pose::from_position_matrix(v3(&centre), &rows(&pose.rotation));
+        }
+        f.feet = m.feet.map(|ft| v3(&ft.position));
+        f.contact = m.feet.map(|ft| ft.contact);
+        f.grf = m.feet.map(|ft| v3(&ft.force));
+        f.cone_use = m.feet.map(|ft| if ft.contact { sim::cone_use(&ft.force, self.mu) } else { None });
+        f.thrust = v3(&applied.thrust);
+        f.planned_path.clear();
+        if let Some(plan) = plan {
+            f.planned_path.extend(plan.x.iter().map(|x| v3(&hrom::layout::position(x))));
+        }
+        self.writer.write_scene(wairlog::ns_from_secs(m.t), f)
+    }
+
+    /// One MPC tick's statistics.
+    pub fn mpc(&mut self, t: f64, plan: &Plan) -> Result<(), wairlog::Error> {
+        let r = &plan.report;
+        let s = MpcSample {
+            solve_ms: r.solve_time_s * 1e3,
+            status: r.status.as_str().to_string(),
+            scp_iterations: r.scp_iterations as u32,
+            max_defect: r.max_defect,
+        };
+        self.writer.write_mpc(wairlog::ns_from_secs(t), &s)
+    }
+
+    /// Finishes the log with the run's end status; returns the final path.
+    pub fn finish(self, end: wairlog::RunEnd) -> Result<std::path::PathBuf, wairlog::Error> {
+        self.writer.finish(end)
+    }
+}

@@ -1,0 +1,293 @@
+//! A closed-loop scenario: every field defaulted (the defaults are the 45° WAIR climb), TOML via
+//! serde with unknown keys rejected, and `validate()` naming the field, the value and the range.
+//!
+//! The top-level fields are the single source of truth for the quantities that the plant, the
+//! planner and the legs share (slope, friction, thrust, gait, speed, robot, seed). The nested
+//! sections `[plant]`, `[mpc]` and `[leg_control]` hold the advanced settings of each crate; a
+//! shared quantity set there to anything but its default is rejected rather than silently
+//! overridden.
+use crate::RunError;
+use colloc::{GaitSchedule, MpcSettings};
+use serde::{Deserialize, Serialize};
+use sim::{LegControllerConfig, PlantConfig, Robot};
+use std::path::PathBuf;
+
+/// Gait of the scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum GaitKind {
+    /// Trot: period 0.5 s, duty 0.5, pairs {FR, HL}, {FL, HR} (DESIGN §3).
+    #[default]
+    Trot,
+    /// Crawl: one leg in swing at a time, period 1.0 s, duty 0.75.
+    Crawl,
+}
+
+impl GaitKind {
+    /// The gait schedule.
+    pub fn schedule(self) -> GaitSchedule {
+        match self {
+            GaitKind::Trot => GaitSchedule::trot(),
+            GaitKind::Crawl => GaitSchedule::crawl(),
+        }
+    }
+
+    /// Name as in the config.
+    pub fn name(self) -> &'static str {
+        match self {
+            GaitKind::Trot => "trot",
+            GaitKind::Crawl => "crawl",
+        }
+    }
+}
+
+/// Output files of a run. Paths default to `wair-<slope>deg.mcap` / `.summary.json` in the
+/// working directory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputConfig {
+    /// MCAP log path. Default `wair-<slope>deg.mcap`.
+    pub mcap: Option<PathBuf>,
+    /// Summary JSON path. Default `wair-<slope>deg.summary.json`.
+    pub summary: Option<PathBuf>,
+    /// Write no MCAP log. Default false.
+    pub no_log: bool,
+    /// Rate of the 3D scene in the log (Hz). Default 25.
+    pub scene_hz: Option<f64>,
+    /// Rate of the plottable series in the log (Hz). Default 250.
+    pub series_hz: Option<f64>,
+}
+
+impl OutputConfig {
+    /// Scene rate (Hz).
+    pub fn scene_hz(&self) -> f64 {
+        self.scene_hz.unwrap_or(25.0)
+    }
+    /// Series rate (Hz).
+    pub fn series_hz(&self) -> f64 {
+        self.series_hz.unwrap_or(250.0)
+    }
+}
+
+/// One closed-loop run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Slope angle θ (deg). Range [0, 180] (90 a wall, beyond an overhang). Default 45.
+    pub slope_deg: f64,
+    /// Gait. Default trot.
+    pub gait: GaitKind,
+    /// Distance to climb along the slope, COM displacement along x of S (m). Range (0, 100].
+    /// Default 2.
+    pub distance_m: f64,
+    /// Time cap of the run (s). Range (0, 600]. Default 25.
+    pub duration_s: f64,
+    /// Commanded speed up the slope (m/s). Range [0, 1]. Default 0.15.
+    pub speed_mps: f64,
+    /// Friction coefficient of the plant's feet on the slope (–). Range (0, 10]. Default 1.0.
+    pub mu: f64,
+    /// Friction coefficient the planner assumes, μ_plan (–). Range (0, 10]. Default 0.7.
+    pub mu_plan: f64,
+    /// Thrusters on. Default true.
+    pub thrust: bool,
+    /// Seed of the sensor noise (and of anything random). Default 0.
+    pub seed: u64,
+    /// MPC rate (Hz). Range [1, 1000], a divisor of the physics rate. Default 50.
+    pub mpc_rate_hz: f64,
+    /// Computational delay: a plan computed at MPC tick k reaches the legs at tick k+1.
+    /// Default true.
+    pub delay: bool,
+    /// Mass budget: `husky` (6.32 kg) or `husky_hardware` (7.6 kg). Default husky.
+    pub robot: Robot,
+    /// Falls: the run stops if the torso tilts beyond this angle from the slope normal (deg).
+    /// Default 60.
+    pub fall_tilt_deg: f64,
+    /// Falls: the run stops if the COM slides this far down the slope from its start (m).
+    /// Default 0.3.
+    pub fall_slide_m: f64,
+    /// Output files.
+    pub output: OutputConfig,
+    /// Advanced plant settings (physics step, contact model, noise, initial pose).
+    pub plant: PlantConfig,
+    /// Advanced MPC settings (horizon, weights, SCP).
+    pub mpc: MpcSettings,
+    /// Gains of the low-level leg controller.
+    pub leg_control: LegControllerConfig,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            slope_deg: 45.0,
+            gait: GaitKind::Trot,
+            distance_m: 2.0,
+            duration_s: 25.0,
+            speed_mps: 0.15,
+            mu: 1.0,
+            mu_plan: 0.7,
+            thrust: true,
+            seed: 0,
+            mpc_rate_hz: 50.0,
+            delay: true,
+            robot: Robot::default(),
+            fall_tilt_deg: 60.0,
+            fall_slide_m: 0.3,
+            output: OutputConfig::default(),
+            plant: PlantConfig::default(),
+            mpc: MpcSettings::default(),
+            leg_control: LegControllerConfig::default(),
+        }
+    }
+}
+
+fn range(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), RunError> {
+    let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
+    if ok {
+        Ok(())
+    } else {
+        let l = if lo_open { "(" } else { "[" };
+        Err(RunError::Config(format!("{field} = {v} is outside {l}{lo}, {hi}]")))
+    }
+}
+
+impl Scenario {
+    /// Parses a TOML scenario; unknown keys and bad types are errors naming the key.
+    pub fn from_toml(text: &str) -> Result<Self, RunError> {
+        toml::from_str(text).map_err(|e| RunError::Config(e.to_string()))
+    }
+
+    /// The full default scenario as TOML.
+    pub fn default_toml() -> String {
+        toml::to_string_pretty(&Self::default()).unwrap_or_default()
+    }
+
+    /// Default log path: `wair-<slope>deg.mcap`.
+    pub fn mcap_path(&self) -> Option<PathBuf> {
+        if self.output.no_log {
+            return None;
+        }
+        Some(self.output.mcap.clone().unwrap_or_else(|| PathBuf::from(format!("{}.mcap", self.stem()))))
+    }
+
+    /// Default summary path: `wair-<slope>deg.summary.json`.
+    pub fn summary_path(&self) -> PathBuf {
+        self.output.summary.clone().unwrap_or_else(|| PathBuf::from(format!("{}.summary.json", self.stem())))
+    }
+
+    /// `wair-45deg`, `wair-12.5deg`.
+    pub fn stem(&self) -> String {
+        format!("wair-{}deg", self.slope_deg)
+    }
+
+    /// Physics steps per MPC period.
+    pub fn steps_per_mpc(&self) -> usize {
+        (1.0 / (self.mpc_rate_hz * self.plant_config().dt)).round().max(1.0) as usize
+    }
+
+    /// The plant configuration with the shared quantities filled in.
+    pub fn plant_config(&self) -> PlantConfig {
+        let mut p = self.plant;
+        p.slope_deg = self.slope_deg;
+        p.mu = self.mu;
+        p.robot = self.robot;
+        p.noise.seed = self.seed;
+        p
+    }
+
+    /// The MPC settings with the shared quantities filled in (`params` gives T_max).
+    pub fn mpc_settings(&self, params: &hrom::Params) -> MpcSettings {
+        let mut m = self.mpc;
+        m.problem.mu = self.mu_plan;
+        m.problem.thrust_max = if self.thrust { params.thrust_max } else { 0.0 };
+        let apex = m.problem.gait.swing_apex;
+        m.problem.gait = self.gait.schedule();
+        m.problem.gait.swing_apex = apex;
+        m.problem.reference.speed = self.speed_mps;
+        m
+    }
+
+    /// Checks every field; the error names the field, the value and the allowed range.
+    pub fn validate(&self) -> Result<(), RunError> {
+        range("slope_deg", self.slope_deg, 0.0, 180.0, false)?;
+        range("distance_m", self.distance_m, 0.0, 100.0, true)?;
+        range("duration_s", self.duration_s, 0.0, 600.0, true)?;
+        range("speed_mps", self.speed_mps, 0.0, 1.0, false)?;
+        range("mu", self.mu, 0.0, 10.0, true)?;
+        range("mu_plan", self.mu_plan, 0.0, 10.0, true)?;
+        range("mpc_rate_hz", self.mpc_rate_hz, 1.0, 1000.0, false)?;
+        range("fall_tilt_deg", self.fall_tilt_deg, 0.0, 180.0, true)?;
+        range("fall_slide_m", self.fall_slide_m, 0.0, 100.0, true)?;
+        range("output.scene_hz", self.output.scene_hz(), 0.0, 1000.0, true)?;
+        range("output.series_hz", self.output.series_hz(), 0.0, 1000.0, true)?;
+        // Shared quantities belong to the top level.
+        let d = PlantConfig::default();
+        let conflict = |name: &str, top: &str| {
+            Err(RunError::Config(format!(
+                "{name} is set by the top-level `{top}`; remove it from its section"
+            )))
+        };
+        if self.plant.slope_deg != d.slope_deg {
+            return conflict("plant.slope_deg", "slope_deg");
+        }
+        if self.plant.mu != d.mu {
+            return conflict("plant.mu", "mu");
+        }
+        if self.plant.robot != d.robot {
+            return conflict("plant.robot", "robot");
+        }
+        if self.plant.noise.seed != d.noise.seed {
+            return conflict("plant.noise.seed", "seed");
+        }
+        let m = MpcSettings::default();
+        if self.mpc.problem.mu != m.problem.mu {
+            return conflict("mpc.problem.mu", "mu_plan");
+        }
+        if self.mpc.problem.thrust_max != m.problem.thrust_max {
+            return conflict("mpc.problem.thrust_max", "thrust");
+        }
+        if self.mpc.problem.reference.speed != m.problem.reference.speed {
+            return conflict("mpc.problem.reference.speed", "speed_mps");
+        }
+        let plant = self.plant_config();
+        plant.validate().map_err(RunError::Plant)?;
+        let rate = 1.0 / plant.dt;
+        let ratio = rate / self.mpc_rate_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 {
+            return Err(RunError::Config(format!(
+                "mpc_rate_hz = {} must divide the physics rate {rate} Hz",
+                self.mpc_rate_hz
+            )));
+        }
+        self.mpc_settings(&plant.robot.params()).validate().map_err(RunError::Mpc)?;
+        self.leg_control.validate().map_err(RunError::Plant)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips_through_toml() {
+        let text = Scenario::default_toml();
+        let back = Scenario::from_toml(&text).unwrap();
+        assert_eq!(back, Scenario::default());
+        back.validate().unwrap();
+        assert_eq!(Scenario::from_toml("").unwrap(), Scenario::default());
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let e = Scenario::from_toml("slope_dge = 3").unwrap_err().to_string();
+        assert!(e.contains("slope_dge"), "{e}");
+        let s = Scenario { slope_deg: 200.0, ..Default::default() };
+        assert!(s.validate().unwrap_err().to_string().contains("slope_deg"));
+        let s = Scenario { mu: f64::NAN, ..Default::default() };
+        assert!(s.validate().unwrap_err().to_string().contains("mu"));
+        let s = Scenario { mpc_rate_hz: 300.0, ..Default::default() };
+        assert!(s.validate().unwrap_err().to_string().contains("mpc_rate_hz"));
+        let s = Scenario::from_toml("[plant]\nslope_deg = 30").unwrap();
+        assert!(s.validate().unwrap_err().to_string().contains("plant.slope_deg"));
+    }
+}
