@@ -34,6 +34,9 @@ pub struct RunOutput {
     pub log: Option<std::path::PathBuf>,
 }
 
+/// Cone use from which a contact counts as at the friction limit (sliding or about to).
+pub const CONE_LIMIT: f64 = 0.999;
+
 /// How a run ended.
 enum End {
     Completed,
@@ -133,6 +136,8 @@ fn simulate(
     let mut qp_failures: u64 = 0;
     let mut statuses = std::collections::BTreeMap::<String, u64>::new();
     let mut thrust_sum = 0.0;
+    // Loaded contacts at the friction limit (cone use ≥ CONE_LIMIT), by planned phase [swing, stance].
+    let mut at_limit = [0u64; 2];
     let mut steps: u64 = 0;
 
     let mut x = hrom::State::zeros();
@@ -189,10 +194,13 @@ fn simulate(
         steps += 1;
         let meas = plant.measurement();
         metrics.update(meas, plant.applied());
-        for f in &meas.feet {
+        for (leg, f) in meas.feet.iter().enumerate() {
             if f.contact {
                 if let Some(c) = sim::cone_use(&f.force, sc.mu) {
                     cone_samples.push(c);
+                    if c >= CONE_LIMIT {
+                        at_limit[usize::from(sample.stance[leg])] += 1;
+                    }
                 }
             }
         }
@@ -251,6 +259,8 @@ fn simulate(
             End::Completed => String::new(),
         },
         max_cone_use: max_cone,
+        cone_limit_fraction: (at_limit[0] + at_limit[1]) as f64 / cone_samples.len().max(1) as f64,
+        cone_limit_in_planned_swing: at_limit[0],
         p99_cone_use: quantile(&mut cone_samples, 0.99),
         max_slip_m: metrics.max_slip(),
         mean_thrust_n: mean_thrust,

@@ -134,10 +134,23 @@ impl Default for Scenario {
             fall_slide_m: 0.3,
             output: OutputConfig::default(),
             plant: PlantConfig::default(),
-            mpc: MpcSettings::default(),
+            mpc: default_mpc(),
             leg_control: LegControllerConfig::default(),
         }
     }
+}
+
+/// Bound on the planned normal force per foot (N). With the 10 N·m joint limit a foot cannot
+/// push much harder: at r = 0.30 m the hip carries `‖f_t‖ r ≤ 0.7 · 35 · 0.3 ≈ 7.4 N·m` and the
+/// knee ≈ 0.13 m × f_n ≈ 4.6 N·m, leaving room for the posture feedback. With the colloc default
+/// of 150 N the planner asks the 45° hind feet for more than the motors deliver and the robot
+/// sags and slides.
+pub const GRF_MAX_N: f64 = 35.0;
+
+fn default_mpc() -> MpcSettings {
+    let mut m = MpcSettings::default();
+    m.problem.grf_max = GRF_MAX_N;
+    m
 }
 
 fn range(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), RunError> {
@@ -238,7 +251,7 @@ impl Scenario {
         if self.plant.noise.seed != d.noise.seed {
             return conflict("plant.noise.seed", "seed");
         }
-        let m = MpcSettings::default();
+        let m = default_mpc();
         if self.mpc.problem.mu != m.problem.mu {
             return conflict("mpc.problem.mu", "mu_plan");
         }

@@ -17,6 +17,12 @@ pub struct Summary {
     pub fall_reason: String,
     /// Largest friction-cone use over all loaded stance contacts and steps (–).
     pub max_cone_use: f64,
+    /// Fraction of the loaded contact samples at the friction limit (cone use ≥ 0.999) (–). The
+    /// plant's Coulomb contact can never exceed the cone, so `max_cone_use` saturates at 1 when a
+    /// foot slides; this fraction and `max_slip_m` tell how often and how far.
+    pub cone_limit_fraction: f64,
+    /// Of those samples, how many were feet the plan had in swing (scuffing) (–).
+    pub cone_limit_in_planned_swing: u64,
     /// 99th percentile of the cone use over the same samples (–).
     pub p99_cone_use: f64,
     /// Largest tangential displacement of a foot within one stance (m).
@@ -88,6 +94,7 @@ impl Summary {
             ("fell", if self.fell { format!("yes ({})", self.fall_reason) } else { "no".into() }),
             ("max cone use", format!("{:.3}", self.max_cone_use)),
             ("p99 cone use", format!("{:.3}", self.p99_cone_use)),
+            ("at friction limit", format!("{:.2} % of loaded contact samples", self.cone_limit_fraction * 100.0)),
             ("max slip / stance", format!("{:.2} mm", self.max_slip_m * 1e3)),
             ("thrust mean / peak", format!("{:.1} / {:.1} N", self.mean_thrust_n, self.peak_thrust_n)),
             ("thrust share", format!("{:.1} %", self.thrust_share * 100.0)),
