@@ -141,11 +141,11 @@ impl Default for Scenario {
 }
 
 /// Bound on the planned normal force per foot (N). With the 10 N·m joint limit a foot cannot
-/// push much harder: at r = 0.30 m the hip carries `‖f_t‖ r ≤ 0.7 · 35 · 0.3 ≈ 7.4 N·m` and the
-/// knee ≈ 0.13 m × f_n ≈ 4.6 N·m, leaving room for the posture feedback. With the colloc default
-/// of 150 N the planner asks the 45° hind feet for more than the motors deliver and the robot
-/// sags and slides.
-pub const GRF_MAX_N: f64 = 35.0;
+/// push much harder: at r = 0.30 m the hip carries `‖f_t‖ r ≤ 0.7 · 40 · 0.3 ≈ 8.4 N·m` and the
+/// knee ≈ 0.13 m × f_n ≈ 5.2 N·m. With the colloc default of 150 N the planner asks the 45° hind
+/// feet for more than the motors deliver and the robot sags and slides (measured: slid 0.3 m in
+/// 1.9 s); 35 N climbs 45° too but leaves too little for thrust-less walking (falls at 10°).
+pub const GRF_MAX_N: f64 = 40.0;
 
 fn default_mpc() -> MpcSettings {
     let mut m = MpcSettings::default();
