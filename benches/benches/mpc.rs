@@ -1,5 +1,9 @@
 //! One MPC tick (warm start + linearisation + Clarabel QP) of the default MPC horizon on 45°,
-//! ticking along a closed sequence (each tick starts where the previous plan predicts).
+//! ticking along a closed sequence (each tick starts where the previous plan predicts): once on
+//! the knot grid (tick every h) and once at the closed loop's 50 Hz (off-grid tick times, the
+//! first interval shortened to the grid).
+//!
+//! `MPC_QPTOL` overrides the warm-tick Clarabel tolerance (`scp.qp_tol`) for comparisons.
 use colloc::{Mpc, MpcSettings, PlanSample};
 use criterion::{criterion_group, criterion_main, Criterion};
 use hrom::layout::standing_state;
@@ -8,11 +12,13 @@ use nalgebra::Vector3;
 use std::hint::black_box;
 use std::time::Duration;
 
-fn bench(c: &mut Criterion) {
+fn ticking_mpc(dt: f64) -> (Mpc, hrom::State, f64) {
     let p = Params::husky();
     let model = Model::new(p, 45f64.to_radians()).unwrap();
-    let settings = MpcSettings::default();
-    let dt = settings.problem.h();
+    let mut settings = MpcSettings::default();
+    if let Some(tol) = std::env::var("MPC_QPTOL").ok().and_then(|v| v.parse().ok()) {
+        settings.scp.qp_tol = tol;
+    }
     let mut mpc = Mpc::new(model, settings).unwrap();
     let mut x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
     let mut s = PlanSample::default();
@@ -24,16 +30,25 @@ fn bench(c: &mut Criterion) {
         x = s.x;
         t += dt;
     }
+    (mpc, x, t)
+}
+
+fn bench(c: &mut Criterion) {
+    let h = MpcSettings::default().problem.h();
     let mut g = c.benchmark_group("colloc");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
-    g.bench_function("mpc_tick (default horizon)", |b| {
-        b.iter(|| {
-            let plan = mpc.tick(black_box(t), black_box(&x)).unwrap();
-            plan.sample(t + dt, &mut s);
-            x = s.x;
-            t += dt;
-        })
-    });
+    for (name, dt) in [("mpc_tick (default horizon)", h), ("mpc_tick 50 Hz (default horizon)", 0.02)] {
+        let (mut mpc, mut x, mut t) = ticking_mpc(dt);
+        let mut s = PlanSample::default();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let plan = mpc.tick(black_box(t), black_box(&x)).unwrap();
+                plan.sample(t + dt, &mut s);
+                x = s.x;
+                t += dt;
+            })
+        });
+    }
     g.finish();
 }
 

@@ -62,7 +62,8 @@ fn climbs_the_papers_slopes() {
 }
 
 fn thrust_off(slope_deg: f64) -> Summary {
-    let s = run(Scenario { slope_deg, thrust: false, distance_m: 0.5, duration_s: 6.0, ..Default::default() });
+    let s =
+        run(Scenario { slope_deg, thrust: false, distance_m: 0.5, duration_s: 6.0, ..Default::default() });
     println!("{}", row(&s));
     s
 }

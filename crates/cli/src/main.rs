@@ -4,6 +4,7 @@
 //! flags, JSON), reported with the name of the offending field or path.
 mod model;
 mod plan;
+mod report;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,8 @@ enum Command {
     Model(model::ModelCommand),
     /// Print or check scenario configuration.
     Config(simulate::ConfigArgs),
+    /// Draw the paper's figures (PNG and SVG) from logs: GRF vs friction cone, swing paths, joints, thrust, snapshots.
+    Report(report::ReportArgs),
 }
 
 /// An error caused by the user's input: exit code 2.
@@ -45,11 +48,20 @@ fn main() -> ExitCode {
         Command::Plan(a) => plan::run(a),
         Command::Model(cmd) => model::run(cmd),
         Command::Config(a) => simulate::config(a),
+        Command::Report(a) => report::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Print the chain, skipping causes whose text the previous message already contains.
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg = format!("{msg}: {c}");
+                }
+            }
+            eprintln!("error: {msg}");
             if e.downcast_ref::<InputError>().is_some() {
                 ExitCode::from(2)
             } else {

@@ -102,10 +102,10 @@ pub struct SimulateArgs {
     slope: Option<f64>,
     #[command(flatten)]
     flags: ScenarioFlags,
-    /// MCAP log path (default wair-<slope>deg.mcap).
+    /// MCAP log path (default `wair-<slope>deg.mcap`).
     #[arg(long)]
     log: Option<PathBuf>,
-    /// Summary JSON path (default wair-<slope>deg.summary.json).
+    /// Summary JSON path (default `wair-<slope>deg.summary.json`).
     #[arg(long)]
     summary: Option<PathBuf>,
     /// No progress bar.

@@ -5,7 +5,9 @@
 //! `cargo run -p colloc --release --example mpc_latency [-- TICKS [SLOPE_DEG]]`
 //!
 //! Environment overrides for experiments: `MPC_KNOTS`, `MPC_ITERS` (SCP iterations per tick),
-//! `MPC_QPTOL`; `MPC_TRACE=1` prints every tick (status, defects per interval, time).
+//! `MPC_QPTOL` (Clarabel tolerance of warm ticks; the cold start keeps `cold_start_qp_tol`),
+//! `MPC_DT` (tick period in s, default the knot step h; 0.02 is the closed loop's 50 Hz);
+//! `MPC_TRACE=1` prints every tick (status, defects per interval, time).
 //! The first (cold-start) tick is included in the statistics.
 
 use colloc::{Mpc, MpcSettings, PlanSample, ScpStatus};
@@ -30,7 +32,8 @@ fn main() {
     if let Ok(v) = std::env::var("MPC_KNOTS") {
         settings.problem.knots = v.parse().expect("MPC_KNOTS");
     }
-    let dt = settings.problem.h();
+    // tick period: the knot step by default, `MPC_DT` (s) for the closed loop's cadence (0.02)
+    let dt = std::env::var("MPC_DT").ok().and_then(|v| v.parse().ok()).unwrap_or(settings.problem.h());
     let mut mpc = Mpc::new(model, settings).expect("valid settings");
     let mut x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
     let mut times = Vec::with_capacity(ticks);
@@ -89,10 +92,11 @@ fn main() {
     sorted.sort_by(f64::total_cmp);
     let q = |f: f64| sorted[((sorted.len() - 1) as f64 * f).round() as usize];
     println!(
-        "MPC tick ({} knots, h = {:.4} s, {} SCP iterations/tick), {} ticks on {slope}°:",
+        "MPC tick ({} knots, h = {:.4} s, {} SCP iterations/tick, tick every {:.4} s), {} ticks on {slope}°:",
         mpc.settings().problem.knots,
-        dt,
+        mpc.settings().problem.h(),
         mpc.settings().scp.max_iterations,
+        dt,
         ticks
     );
     println!(

@@ -102,9 +102,12 @@ impl Mpc {
         // the trust radius carries over between ticks (the warm start is close to the last plan)
         let mut r = self.radius.clamp(p.scp.trust_min, p.scp.trust_max);
         let rep = if warm {
+            p.qp.set_tol(p.scp.qp_tol);
             crate::scp::run(p, p.scp.max_iterations, &mut r)
         } else {
-            // cold start: iterate to (near) convergence once, with second-order correction
+            // cold start: iterate to (near) convergence once, with second-order correction and
+            // accurate QP solves
+            p.qp.set_tol(self.settings.cold_start_qp_tol);
             let tick_scp = p.scp;
             p.scp.second_order_correction = true;
             let rep = crate::scp::run(p, self.settings.cold_start_iterations, &mut r);

@@ -147,6 +147,29 @@ impl QpData {
         CscMatrix::new(self.n, self.n, colptr, rowval, self.p_diag.clone())
     }
 
+    /// Sets Clarabel's feasibility and gap tolerances (`tol_feas`, `tol_gap_abs`, `tol_gap_rel`)
+    /// for the next solves. A no-op when unchanged; a change on a built solver goes through
+    /// `update_settings` (one settings clone, so it allocates: call it on mode switches, not per
+    /// solve).
+    pub(crate) fn set_tol(&mut self, tol: f64) {
+        if self.settings.tol_feas == tol
+            && self.settings.tol_gap_abs == tol
+            && self.settings.tol_gap_rel == tol
+        {
+            return;
+        }
+        self.settings.tol_feas = tol;
+        self.settings.tol_gap_abs = tol;
+        self.settings.tol_gap_rel = tol;
+        if let Some(s) = self.solver.as_mut() {
+            // only mutable tolerance fields differ, so the update is always accepted; if it were
+            // not, the next solve rebuilds the solver with the new settings
+            if s.update_settings(self.settings.clone()).is_err() {
+                self.solver = None;
+            }
+        }
+    }
+
     /// Pushes the current values into Clarabel (building the solver on first use) and solves.
     /// Never panics on numerical trouble: a set-up or update failure is reported as
     /// `SolverStatus::NumericalError`.

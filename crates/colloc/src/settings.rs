@@ -262,12 +262,19 @@ pub struct MpcSettings {
     /// Horizon shape and constraints. Default: 9 knots, 8 intervals per period (h = 62.5 ms),
     /// i.e. one trot period.
     pub problem: ProblemSettings,
-    /// SCP settings per tick; `max_iterations` is the per-tick cap. Default 1 iteration, no
-    /// second-order correction, Clarabel tolerance 1e-7 without iterative refinement.
+    /// SCP settings per tick; `max_iterations` is the per-tick cap and `qp_tol` the Clarabel
+    /// tolerance of warm ticks. Default 1 iteration, no second-order correction, Clarabel
+    /// tolerance 1e-5 without iterative refinement (1e-5 needs ~12 interior-point iterations
+    /// instead of ~15 at 1e-7, and one linearised step per tick does not need more: its nonlinear
+    /// defects are ~1e-2).
     pub scp: ScpSettings,
     /// SCP iteration cap of a cold-start tick (first tick or after [`crate::Mpc::reset`]), with
     /// second-order correction, so that warm starts begin from a converged plan. Default 30.
     pub cold_start_iterations: usize,
+    /// Clarabel feasibility / gap tolerance of the cold-start tick (warm ticks use
+    /// `scp.qp_tol`): the cold start iterates to convergence (defects ≤ `scp.defect_tol`), which
+    /// needs accurate QP solutions. Default 1e-7.
+    pub cold_start_qp_tol: f64,
 }
 
 impl Default for MpcSettings {
@@ -277,12 +284,13 @@ impl Default for MpcSettings {
             scp: ScpSettings {
                 max_iterations: 1,
                 qp_max_iter: 30,
-                qp_tol: 1e-7,
+                qp_tol: 1e-5,
                 second_order_correction: false,
                 qp_refinement: false,
                 ..ScpSettings::default()
             },
             cold_start_iterations: 30,
+            cold_start_qp_tol: 1e-7,
         }
     }
 }
@@ -297,6 +305,7 @@ impl MpcSettings {
             self.cold_start_iterations as f64,
             self.cold_start_iterations >= 1,
             ">= 1",
-        )
+        )?;
+        check_range("cold_start_qp_tol", self.cold_start_qp_tol, self.cold_start_qp_tol > 0.0, "> 0")
     }
 }

@@ -94,7 +94,10 @@ impl Summary {
             ("fell", if self.fell { format!("yes ({})", self.fall_reason) } else { "no".into() }),
             ("max cone use", format!("{:.3}", self.max_cone_use)),
             ("p99 cone use", format!("{:.3}", self.p99_cone_use)),
-            ("at friction limit", format!("{:.2} % of loaded contact samples", self.cone_limit_fraction * 100.0)),
+            (
+                "at friction limit",
+                format!("{:.2} % of loaded contact samples", self.cone_limit_fraction * 100.0),
+            ),
             ("max slip / stance", format!("{:.2} mm", self.max_slip_m * 1e3)),
             ("thrust mean / peak", format!("{:.1} / {:.1} N", self.mean_thrust_n, self.peak_thrust_n)),
             ("thrust share", format!("{:.1} %", self.thrust_share * 100.0)),
