@@ -37,6 +37,27 @@ pub struct RunOutput {
 /// Cone use from which a contact counts as at the friction limit (sliding or about to).
 pub const CONE_LIMIT: f64 = 0.999;
 
+/// Statistics of the MPC ticks of a run (the initialisation solve excluded).
+#[derive(Default)]
+struct TickStats {
+    mpc_ms: Vec<f64>,
+    scp_iters: u64,
+    qp_failures: u64,
+    statuses: std::collections::BTreeMap<String, u64>,
+}
+
+impl TickStats {
+    fn record(&mut self, plan: &Plan) {
+        let r = &plan.report;
+        self.mpc_ms.push(r.solve_time_s * 1e3);
+        self.scp_iters += r.scp_iterations as u64;
+        if r.status == ScpStatus::QpFailed {
+            self.qp_failures += 1;
+        }
+        *self.statuses.entry(r.status.as_str().to_string()).or_default() += 1;
+    }
+}
+
 /// How a run ended.
 enum End {
     Completed,
@@ -131,10 +152,7 @@ fn simulate(
     let weight = plant.total_mass() * params.gravity;
     let mut metrics = Metrics::new(sc.mu, 3);
     let mut cone_samples: Vec<f64> = Vec::with_capacity(1 << 16);
-    let mut mpc_ms: Vec<f64> = Vec::with_capacity(2048);
-    let mut scp_iters: u64 = 0;
-    let mut qp_failures: u64 = 0;
-    let mut statuses = std::collections::BTreeMap::<String, u64>::new();
+    let mut stats = TickStats::default();
     let mut thrust_sum = 0.0;
     // Loaded contacts at the friction limit (cone use ≥ CONE_LIMIT), by planned phase [swing, stance].
     let mut at_limit = [0u64; 2];
@@ -143,108 +161,128 @@ fn simulate(
     let mut x = hrom::State::zeros();
     estimate(&plant.sense(), &plant, &mut x)?;
     let x_start = hrom::layout::position(&x);
-    // Initialisation solve (before t = 0, see the module docs).
-    let mut tick =
-        |mpc: &mut Mpc, t: f64, x: &hrom::State, rec: &mut Option<&mut Recorder>| -> Result<Plan, RunError> {
-            let plan = mpc.tick(t, x)?.clone();
-            let r = &plan.report;
-            mpc_ms.push(r.solve_time_s * 1e3);
-            scp_iters += r.scp_iterations as u64;
-            if r.status == ScpStatus::QpFailed {
-                qp_failures += 1;
-            }
-            *statuses.entry(r.status.as_str().to_string()).or_default() += 1;
-            if let Some(rec) = rec.as_deref_mut() {
-                rec.mpc(t, &plan)?;
-            }
-            Ok(plan)
-        };
-    let mut active = tick(&mut mpc, 0.0, &x, &mut rec)?;
-    let mut pending: Option<Plan> = None;
+    // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
+    let init = mpc.tick(0.0, &x)?.clone();
+    let init_ms = init.report.solve_time_s * 1e3;
+    if let Some(r) = rec.as_deref_mut() {
+        r.mpc(0.0, &init)?;
+    }
+    let mut active = init;
     let mut sample = PlanSample::default();
     let mut input = PlantInput::default();
     let g_s = plant.gravity_s();
     let cos_tilt_max = sc.fall_tilt_deg.to_radians().cos();
-    let end = loop {
-        let t = plant.time();
-        if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
-            break End::Interrupted;
-        }
-        let m = plant.sense();
-        // MPC tick: the pending plan (computed one period ago) becomes active, a new one is solved.
-        if steps > 0 && steps % steps_per_mpc as u64 == 0 {
-            if let Some(p) = pending.take() {
-                active = p;
+    // With the delay modelled, the solve started at tick k runs on a second thread while the plant
+    // simulates the period up to tick k+1, where its plan is collected and activated. The plan
+    // does not depend on the thread's timing, so results stay bit-identical.
+    let mut mpc_slot = Some(mpc);
+    let end = std::thread::scope(|scope| -> Result<End, RunError> {
+        let mut worker: Option<
+            std::thread::ScopedJoinHandle<'_, (Mpc, f64, Result<Plan, colloc::CollocError>)>,
+        > = None;
+        let end = loop {
+            let t = plant.time();
+            if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                break End::Interrupted;
             }
-            estimate(&m, &plant, &mut x)?;
-            let plan = tick(&mut mpc, t, &x, &mut rec)?;
-            if sc.delay {
-                pending = Some(plan);
-            } else {
-                active = plan;
+            let m = plant.sense();
+            if steps > 0 && steps % steps_per_mpc as u64 == 0 {
+                estimate(&m, &plant, &mut x)?;
+                if let Some(h) = worker.take() {
+                    let (back, t_tick, plan) =
+                        h.join().map_err(|_| RunError::Internal("MPC worker panicked".into()))?;
+                    mpc_slot = Some(back);
+                    let plan = plan?;
+                    stats.record(&plan);
+                    if let Some(r) = rec.as_deref_mut() {
+                        r.mpc(t_tick, &plan)?;
+                    }
+                    active = plan;
+                }
+                let mut mpc = mpc_slot.take().ok_or_else(|| RunError::Internal("MPC missing".into()))?;
+                if sc.delay {
+                    let xe = x;
+                    worker = Some(scope.spawn(move || {
+                        let plan = mpc.tick(t, &xe).map(|p| p.clone());
+                        (mpc, t, plan)
+                    }));
+                } else {
+                    let plan = mpc.tick(t, &x)?.clone();
+                    mpc_slot = Some(mpc);
+                    stats.record(&plan);
+                    if let Some(r) = rec.as_deref_mut() {
+                        r.mpc(t, &plan)?;
+                    }
+                    active = plan;
+                }
             }
-        }
-        active.sample(t, &mut sample);
-        let mut reference = PlanReference::from_hrom(&sample.x, &sample.u, sample.stance);
-        if !sc.thrust {
-            reference.thrust = nalgebra::Vector3::zeros();
-        }
-        legs.compute(&m, &g_s, &reference, &mut input)?;
-        plant.step(&input)?;
-        steps += 1;
-        let meas = plant.measurement();
-        metrics.update(meas, plant.applied());
-        for (leg, f) in meas.feet.iter().enumerate() {
-            if f.contact {
-                if let Some(c) = sim::cone_use(&f.force, sc.mu) {
-                    cone_samples.push(c);
-                    if c >= CONE_LIMIT {
-                        at_limit[usize::from(sample.stance[leg])] += 1;
+            active.sample(t, &mut sample);
+            let mut reference = PlanReference::from_hrom(&sample.x, &sample.u, sample.stance);
+            if !sc.thrust {
+                reference.thrust = nalgebra::Vector3::zeros();
+            }
+            legs.compute(&m, &g_s, &reference, &mut input)?;
+            plant.step(&input)?;
+            steps += 1;
+            let meas = plant.measurement();
+            metrics.update(meas, plant.applied());
+            for (leg, f) in meas.feet.iter().enumerate() {
+                if f.contact {
+                    if let Some(c) = sim::cone_use(&f.force, sc.mu) {
+                        cone_samples.push(c);
+                        if c >= CONE_LIMIT {
+                            at_limit[usize::from(sample.stance[leg])] += 1;
+                        }
                     }
                 }
             }
-        }
-        thrust_sum += plant.applied().thrust.norm();
-        if let Some(r) = rec.as_deref_mut() {
-            if steps % series_every == 0 {
-                r.series(meas, plant.applied(), x_start.x)?;
+            thrust_sum += plant.applied().thrust.norm();
+            if let Some(r) = rec.as_deref_mut() {
+                if steps % series_every == 0 {
+                    r.series(meas, plant.applied(), x_start.x)?;
+                }
+                if steps % scene_every == 0 {
+                    r.scene(&plant, meas, plant.applied(), Some(&active))?;
+                }
             }
-            if steps % scene_every == 0 {
-                r.scene(&plant, meas, plant.applied(), Some(&active))?;
+            let climbed = meas.position.x - x_start.x;
+            if let Some(p) = hooks.progress {
+                if steps % 100 == 0 {
+                    p(plant.time(), climbed);
+                }
             }
-        }
-        let climbed = meas.position.x - x_start.x;
-        if let Some(p) = hooks.progress {
-            if steps % 100 == 0 {
-                p(plant.time(), climbed);
+            // Falls and ends.
+            let up = meas.rotation[(2, 2)];
+            if meas.torso_contact {
+                break End::Fell("torso touched the slope".into());
             }
+            if up < cos_tilt_max {
+                break End::Fell(format!(
+                    "torso tilted {:.0}° from the slope normal",
+                    up.clamp(-1.0, 1.0).acos().to_degrees()
+                ));
+            }
+            if climbed < -sc.fall_slide_m {
+                break End::Fell(format!("slid {:.2} m down the slope", -climbed));
+            }
+            if climbed >= sc.distance_m {
+                break End::Completed;
+            }
+            if plant.time() >= sc.duration_s - 0.5 * dt {
+                break End::TimeCap;
+            }
+        };
+        // A solve still in flight when the run ends is joined and dropped.
+        if let Some(h) = worker.take() {
+            let _ = h.join();
         }
-        // Falls and ends.
-        let up = meas.rotation[(2, 2)];
-        if meas.torso_contact {
-            break End::Fell("torso touched the slope".into());
-        }
-        if up < cos_tilt_max {
-            break End::Fell(format!(
-                "torso tilted {:.0}° from the slope normal",
-                up.clamp(-1.0, 1.0).acos().to_degrees()
-            ));
-        }
-        if climbed < -sc.fall_slide_m {
-            break End::Fell(format!("slid {:.2} m down the slope", -climbed));
-        }
-        if climbed >= sc.distance_m {
-            break End::Completed;
-        }
-        if plant.time() >= sc.duration_s - 0.5 * dt {
-            break End::TimeCap;
-        }
-    };
+        Ok(end)
+    })?;
     metrics.finish();
     let sim_time = plant.time();
     let wall_s = wall.elapsed().as_secs_f64();
     let climbed = plant.measurement().position.x - x_start.x;
-    let n_ticks = mpc_ms.len().max(1) as f64;
+    let n_ticks = stats.mpc_ms.len().max(1) as f64;
     let mean_thrust = if steps > 0 { thrust_sum / steps as f64 } else { 0.0 };
     let max_cone = cone_samples.iter().copied().fold(0.0, f64::max);
     let summary = Summary {
@@ -267,11 +305,13 @@ fn simulate(
         peak_thrust_n: metrics.peak_thrust,
         thrust_share: mean_thrust / weight,
         peak_joint_torque_nm: metrics.peak_torque_overall(),
-        mpc_ms_p50: quantile(&mut mpc_ms, 0.5),
-        mpc_ms_p99: quantile(&mut mpc_ms, 0.99),
-        mpc_ms_max: mpc_ms.iter().copied().fold(0.0, f64::max),
-        scp_iterations_mean: scp_iters as f64 / n_ticks,
-        qp_failures,
+        mpc_ms_p50: quantile(&mut stats.mpc_ms, 0.5),
+        mpc_ms_p99: quantile(&mut stats.mpc_ms, 0.99),
+        mpc_ms_max: stats.mpc_ms.iter().copied().fold(0.0, f64::max),
+        mpc_init_ms: init_ms,
+        mpc_ticks: stats.mpc_ms.len() as u64,
+        scp_iterations_mean: stats.scp_iters as f64 / n_ticks,
+        qp_failures: stats.qp_failures,
         sim_time_s: sim_time,
         wall_time_s: wall_s,
         real_time_factor: if wall_s > 0.0 { sim_time / wall_s } else { 0.0 },
@@ -290,7 +330,7 @@ fn simulate(
         peak_cone_use_per_leg: metrics.peak_cone_use,
         peak_torque_per_leg_nm: metrics.peak_torque.map(|t| t.amax()),
         stances: metrics.stances.len(),
-        mpc_status_counts: statuses,
+        mpc_status_counts: stats.statuses,
     };
     Ok((summary, end))
 }

@@ -38,6 +38,9 @@ pub enum RunError {
     /// The model rejected its parameters.
     #[error("model: {0}")]
     Model(#[from] hrom::HromError),
+    /// A bug: a worker thread panicked or state went missing.
+    #[error("internal error: {0}")]
+    Internal(String),
     /// Writing the log failed.
     #[error("log: {0}")]
     Log(#[from] wairlog::Error),

@@ -41,6 +41,10 @@ pub struct Summary {
     pub mpc_ms_p99: f64,
     /// Longest MPC tick (ms).
     pub mpc_ms_max: f64,
+    /// The initialisation solve before t = 0, to convergence (ms); not in the percentiles.
+    pub mpc_init_ms: f64,
+    /// Number of MPC ticks in the percentiles (–).
+    pub mpc_ticks: u64,
     /// Mean SCP iterations per MPC tick (–).
     pub scp_iterations_mean: f64,
     /// MPC ticks whose status was a QP failure (–).
