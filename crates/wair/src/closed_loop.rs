@@ -37,6 +37,9 @@ pub struct RunOutput {
 /// Cone use from which a contact counts as at the friction limit (sliding or about to).
 pub const CONE_LIMIT: f64 = 0.999;
 
+/// What the MPC worker thread hands back: the planner, the tick time (s) and its plan.
+type WorkerResult = (Mpc, f64, Result<Plan, colloc::CollocError>);
+
 /// Statistics of the MPC ticks of a run (the initialisation solve excluded).
 #[derive(Default)]
 struct TickStats {
@@ -177,9 +180,7 @@ fn simulate(
     // does not depend on the thread's timing, so results stay bit-identical.
     let mut mpc_slot = Some(mpc);
     let end = std::thread::scope(|scope| -> Result<End, RunError> {
-        let mut worker: Option<
-            std::thread::ScopedJoinHandle<'_, (Mpc, f64, Result<Plan, colloc::CollocError>)>,
-        > = None;
+        let mut worker: Option<std::thread::ScopedJoinHandle<'_, WorkerResult>> = None;
         let end = loop {
             let t = plant.time();
             if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
@@ -203,7 +204,7 @@ fn simulate(
                 if sc.delay {
                     let xe = x;
                     worker = Some(scope.spawn(move || {
-                        let plan = mpc.tick(t, &xe).map(|p| p.clone());
+                        let plan = mpc.tick(t, &xe).cloned();
                         (mpc, t, plan)
                     }));
                 } else {
