@@ -272,12 +272,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     Ok(())
 }
 
-const COLUMNS: [&str; 12] = [
+const COLUMNS: [&str; 13] = [
     "slope_deg",
     "climbed_m",
     "fell",
     "max_cone_use",
     "p99_cone_use",
+    "at_limit_pct",
     "max_slip_mm",
     "mean_thrust_n",
     "thrust_share",
@@ -287,13 +288,14 @@ const COLUMNS: [&str; 12] = [
     "real_time_factor",
 ];
 
-fn row(s: &Summary) -> [String; 12] {
+fn row(s: &Summary) -> [String; COLUMNS.len()] {
     [
         format!("{}", s.slope_deg),
         format!("{:.3}", s.climbed_m),
         if s.fell { format!("yes: {}", s.fall_reason) } else { "no".into() },
         format!("{:.3}", s.max_cone_use),
         format!("{:.3}", s.p99_cone_use),
+        format!("{:.1}", s.cone_limit_fraction * 100.0),
         format!("{:.2}", s.max_slip_m * 1e3),
         format!("{:.2}", s.mean_thrust_n),
         format!("{:.3}", s.thrust_share),
