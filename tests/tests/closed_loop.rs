@@ -61,9 +61,15 @@ fn climbs_the_papers_slopes() {
     }
 }
 
-fn thrust_off(slope_deg: f64) -> Summary {
-    let s =
-        run(Scenario { slope_deg, thrust: false, distance_m: 0.5, duration_s: 6.0, ..Default::default() });
+fn thrust_off(slope_deg: f64, gait: wair::GaitKind) -> Summary {
+    let s = run(Scenario {
+        slope_deg,
+        gait,
+        thrust: false,
+        distance_m: 0.5,
+        duration_s: 8.0,
+        ..Default::default()
+    });
     println!("{}", row(&s));
     s
 }
@@ -71,17 +77,26 @@ fn thrust_off(slope_deg: f64) -> Summary {
 /// Thrusters off beyond atan(μ) = 45°: the run fails detectably (a fall or more than 1 cm slip).
 #[test]
 fn thrusters_off_steep_slope_fails() {
-    let steep = thrust_off(50.0);
+    let steep = thrust_off(50.0, wair::GaitKind::Trot);
     assert!(steep.fell || steep.max_slip_m > 0.01, "50° without thrust neither fell nor slipped");
 }
 
-/// Thrusters off below atan(μ): the target is a successful climb. Measured: it does not
-/// hold — thrust-less trotting falls (tips back) from about 10–20° on, where the joints saturate at
-/// 10 N·m; see the README. Kept as a visible known failure rather than dropped.
+/// Thrusters off below atan(μ), with three feet on the ground: the crawl climbs 20°.
 #[test]
-#[ignore = "known failure: thrust-less climbing falls from ~10-20 deg (README, Results)"]
+fn thrusters_off_crawl_climbs_20_degrees() {
+    let gentle = thrust_off(20.0, wair::GaitKind::Crawl);
+    assert!(!gentle.fell, "20° crawl without thrust fell: {}", gentle.fall_reason);
+    assert!(gentle.climbed_m >= 0.5, "20° crawl without thrust climbed {} m", gentle.climbed_m);
+    assert!(gentle.max_slip_m <= 0.01, "slipped {} m", gentle.max_slip_m);
+}
+
+/// Thrusters off below atan(μ) with the default trot: the target is a successful climb.
+/// Measured: it does not hold — thrust-less trotting falls (tips back) from about 10–20° on,
+/// where the hind joints saturate at 10 N·m; see the README. Kept as a visible known failure.
+#[test]
+#[ignore = "known failure: thrust-less trotting falls from ~10-20 deg (README, Results)"]
 fn thrusters_off_gentle_slope_climbs() {
-    let gentle = thrust_off(20.0);
+    let gentle = thrust_off(20.0, wair::GaitKind::Trot);
     assert!(!gentle.fell, "20° without thrust fell: {}", gentle.fall_reason);
     assert!(gentle.climbed_m >= 0.5, "20° without thrust climbed {} m", gentle.climbed_m);
     assert!(gentle.max_slip_m <= 0.01);
