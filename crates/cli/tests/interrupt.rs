@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 fn ctrl_c_finishes_the_log() {
     let dir = std::env::temp_dir().join(format!("wair-int-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+    let child = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
         .args(["simulate", "--quiet", "--slope", "20", "--duration", "60"])
         .current_dir(&dir)
         .stdout(Stdio::piped())
