@@ -52,10 +52,12 @@ fn closed_loop_log_reads_back_independently() {
         let n = counts.get(topic).copied().unwrap_or(0);
         assert_eq!(stats.channel_message_counts.get(id).copied().unwrap_or(0), n, "{topic}");
     }
-    // 0.6 s of series at 250 Hz, scene at 25 Hz, MPC at 50 Hz (+ the initial solve).
+    // 0.6 s of series at 250 Hz, scene at 25 Hz. MPC: the initialisation solve plus the ticks at
+    // 0.02 … 0.58 s, each logged when its plan is collected one period later — the solve started
+    // at 0.58 s is still in flight when the run ends at 0.6 s and is dropped: 1 + 28.
     assert_eq!(counts["/grf"], 150);
     assert_eq!(counts["/scene"], 15);
-    assert_eq!(counts["/mpc"], 30);
+    assert_eq!(counts["/mpc"], 29);
     let grf = &first["/grf"];
     assert_eq!(grf["feet"].as_array().unwrap().len(), 4);
     assert!(grf["feet"][0]["normal"].is_number());
