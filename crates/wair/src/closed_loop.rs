@@ -240,7 +240,7 @@ fn simulate(
             thrust_sum += plant.applied().thrust.norm();
             if let Some(r) = rec.as_deref_mut() {
                 if steps % series_every == 0 {
-                    r.series(meas, plant.applied(), x_start.x)?;
+                    r.series(meas, plant.applied())?;
                 }
                 if steps % scene_every == 0 {
                     r.scene(&plant, meas, plant.applied(), Some(&active))?;

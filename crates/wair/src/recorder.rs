@@ -73,7 +73,7 @@ impl Recorder {
     }
 
     /// The series of one instant: GRF, cone use, thrust, joints, body.
-    pub fn series(&mut self, m: &Measurement, applied: &PlantInput, x0: f64) -> Result<(), wairlog::Error> {
+    pub fn series(&mut self, m: &Measurement, applied: &PlantInput) -> Result<(), wairlog::Error> {
         let t = wairlog::ns_from_secs(m.t);
         let contact = m.feet.map(|f| f.contact);
         let force = m.feet.map(|f| v3(&f.force));
@@ -91,7 +91,6 @@ impl Recorder {
             omega: v3(&m.omega),
             speed_along_slope: m.velocity.x,
         };
-        let _ = x0;
         self.writer.write_body(t, &body)
     }
 
