@@ -29,12 +29,16 @@ fn main() {
     if let Ok(v) = std::env::var("MPC_QPTOL") {
         settings.scp.qp_tol = v.parse().expect("MPC_QPTOL");
     }
+    if std::env::var_os("MPC_NOREF").is_some() {
+        settings.scp.qp_refinement = false;
+    }
     if let Ok(v) = std::env::var("MPC_KNOTS") {
         settings.problem.knots = v.parse().expect("MPC_KNOTS");
     }
     // tick period: the knot step by default, `MPC_DT` (s) for the closed loop's cadence (0.02)
     let dt = std::env::var("MPC_DT").ok().and_then(|v| v.parse().ok()).unwrap_or(settings.problem.h());
     let mut mpc = Mpc::new(model, settings).expect("valid settings");
+    let prebuilt = mpc.structures_built();
     let mut x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
     let mut times = Vec::with_capacity(ticks);
     let mut counts = [0usize; 5];
@@ -114,5 +118,9 @@ fn main() {
         "  final: x = {:.3} m along the slope, last max_defect {:.2e}",
         x[hrom::layout::P_B],
         mpc.plan().report.max_defect
+    );
+    println!(
+        "  QP structures: {prebuilt} built by Mpc::new, {} during the ticks",
+        mpc.structures_built() - prebuilt
     );
 }

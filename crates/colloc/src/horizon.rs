@@ -18,30 +18,10 @@ impl Problem {
         check_finite("x0", x0.as_slice())?;
         check_finite("t0", &[t0])?;
         let n = self.n;
-        let h = self.ps.h();
         let g = self.ps.gait;
         self.x0 = *x0;
-        // grid
-        let k_grid = (t0 / h).floor();
-        let mut t1 = (k_grid + 1.0) * h;
-        if t0 - k_grid * h < 1e-6 * h {
-            t1 = k_grid * h + h;
-        }
-        if t1 - t0 < 1e-6 * h {
-            t1 += h;
-        }
-        self.t[0] = t0;
-        for k in 1..n {
-            self.t[k] = t1 + (k - 1) as f64 * h;
-        }
-        for k in 0..n - 1 {
-            self.hs[k] = self.t[k + 1] - self.t[k];
-        }
-        for k in 0..n {
-            let a = if k > 0 { self.hs[k - 1] } else { 0.0 };
-            let b = if k < n - 1 { self.hs[k] } else { 0.0 };
-            self.w[k] = 0.5 * (a + b);
-        }
+        self.set_force_flags(t0);
+        self.last_structure_built = self.select_structure();
         let stance_int = |leg: usize, k: usize, t: &[f64]| g.in_stance(leg, 0.5 * (t[k] + t[k + 1]));
         let p = self.model.params;
         let p0 = layout::position(x0);
@@ -58,18 +38,9 @@ impl Problem {
             let mut stance_point = foot0;
             let mut swing_start = (foot0, if s0 { 0.0 } else { g.swing_progress(leg, t0) });
             self.target[0][leg] = foot0;
-            for k in 0..n {
-                let prev = k > 0 && stance_int(leg, k - 1, &self.t);
+            for k in 1..n {
+                let prev = stance_int(leg, k - 1, &self.t);
                 let next = k + 1 < n && stance_int(leg, k, &self.t);
-                self.force_ok[k][leg] = match (k == 0, k + 1 == n) {
-                    (true, true) => false,
-                    (true, false) => next,
-                    (false, true) => prev,
-                    (false, false) => prev && next,
-                };
-                if k == 0 {
-                    continue;
-                }
                 let tk = self.t[k];
                 if prev {
                     self.target[k][leg] = stance_point;
@@ -115,6 +86,48 @@ impl Problem {
             }
         }
         Ok(())
+    }
+
+    /// Knot times from `t0` (first interval shortened to reach the knot grid), interval steps,
+    /// quadrature weights, and which feet may carry force at each knot: those in stance on both
+    /// sides of it (one side at the ends of the horizon).
+    pub(crate) fn set_force_flags(&mut self, t0: f64) {
+        let n = self.n;
+        let h = self.ps.h();
+        let g = self.ps.gait;
+        let k_grid = (t0 / h).floor();
+        let mut t1 = (k_grid + 1.0) * h;
+        if t0 - k_grid * h < 1e-6 * h {
+            t1 = k_grid * h + h;
+        }
+        if t1 - t0 < 1e-6 * h {
+            t1 += h;
+        }
+        self.t[0] = t0;
+        for k in 1..n {
+            self.t[k] = t1 + (k - 1) as f64 * h;
+        }
+        for k in 0..n - 1 {
+            self.hs[k] = self.t[k + 1] - self.t[k];
+        }
+        for k in 0..n {
+            let a = if k > 0 { self.hs[k - 1] } else { 0.0 };
+            let b = if k < n - 1 { self.hs[k] } else { 0.0 };
+            self.w[k] = 0.5 * (a + b);
+        }
+        let stance_int = |leg: usize, k: usize| g.in_stance(leg, 0.5 * (self.t[k] + self.t[k + 1]));
+        for leg in 0..N_LEGS {
+            for k in 0..n {
+                let prev = k > 0 && stance_int(leg, k - 1);
+                let next = k + 1 < n && stance_int(leg, k);
+                self.force_ok[k][leg] = match (k == 0, k + 1 == n) {
+                    (true, true) => false,
+                    (true, false) => next,
+                    (false, true) => prev,
+                    (false, false) => prev && next,
+                };
+            }
+        }
     }
 
     /// Cleans an input for knot `k`: swing feet and disabled thrust exactly zero.

@@ -54,6 +54,7 @@ pub(crate) mod problem;
 pub(crate) mod qp;
 pub(crate) mod scp;
 pub mod settings;
+pub(crate) mod structure;
 pub mod transcription;
 
 pub use error::CollocError;

@@ -1,5 +1,5 @@
-//! Structural sparsity of the linearised defect blocks and foot Jacobians (fixed per model, so
-//! the QP pattern never depends on the iterate or the gait phase).
+//! Structural sparsity of the linearised defect blocks (per model and contact pattern, never per
+//! iterate) and of the foot Jacobians (per model).
 
 use crate::transcription::{right_tangent, IntervalLin, KnotData, KnotLin, NT};
 use hrom::kinematics::foot_position_jacobian;
@@ -8,53 +8,91 @@ use hrom::{Input, Jac3x, Model, State, NU, N_LEGS};
 use nalgebra::{SMatrix, Vector3};
 
 /// Nonzero `(row, col)` lists of the defect blocks `∂d/∂δx_k`, `∂d/∂δu_k`, `∂d/∂δx_k+1`,
-/// `∂d/∂δu_k+1` and of each foot's tangent position Jacobian.
-pub(crate) struct Masks {
+/// `∂d/∂δu_k+1` of one interval.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct IntervalMasks {
     pub(crate) x0: Vec<(usize, usize)>,
     pub(crate) u0: Vec<(usize, usize)>,
     pub(crate) x1: Vec<(usize, usize)>,
     pub(crate) u1: Vec<(usize, usize)>,
-    pub(crate) foot: [Vec<(usize, usize)>; N_LEGS],
 }
 
-/// Structural nonzero patterns of the tangent defect blocks and foot Jacobians, found as the
-/// union of nonzeros at a few generic points (every exact zero there is structural).
-pub(crate) fn structural_masks(model: &Model) -> Masks {
-    let mut seed: u64 = 12345;
-    let mut rnd = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+/// Nonzero `(row, col)` lists of each foot's tangent position Jacobian `∂p_foot/∂δx`.
+pub(crate) type FootMasks = [Vec<(usize, usize)>; N_LEGS];
+
+/// Deterministic generator of generic points (uniform in [−1, 1]).
+struct Generic(u64);
+
+impl Generic {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    /// A generic knot: legs near the nominal posture, any attitude, nonzero rates, every input
+    /// nonzero except the GRF of feet without force (`force`) and, when `thrust_on` is false, thrust.
+    fn knot(&mut self, force: &[bool; N_LEGS], thrust_on: bool) -> (State, Input) {
+        let mut x = State::zeros();
+        for leg in 0..N_LEGS {
+            let q = Vector3::new(0.4 * self.next(), 0.3 * self.next(), 0.28 + 0.02 * self.next());
+            layout::set_leg_q(&mut x, leg, &q);
+            layout::set_leg_qd(&mut x, leg, &Vector3::new(self.next(), self.next(), self.next()));
+        }
+        let r = hrom::so3::exp(&Vector3::new(self.next(), self.next(), self.next()));
+        layout::set_rotation(&mut x, &r);
+        layout::set_position(&mut x, &Vector3::new(self.next(), self.next(), 0.25 + 0.1 * self.next()));
+        layout::set_omega(&mut x, &Vector3::new(self.next(), self.next(), self.next()));
+        layout::set_velocity(&mut x, &Vector3::new(self.next(), self.next(), self.next()));
+        let mut u = Input::zeros();
+        for i in 0..NU {
+            u[i] = 10.0 * self.next();
+        }
+        for (leg, &on) in force.iter().enumerate() {
+            if !on {
+                layout::set_grf(&mut u, leg, &Vector3::zeros());
+            }
+        }
+        if !thrust_on {
+            layout::set_thrust(&mut u, &Vector3::zeros());
+        }
+        (x, u)
+    }
+}
+
+/// Whether input entry `j` is a decision at a knot with these force flags (GRF of a foot without
+/// force and disabled thrust are fixed at zero and have no column in the defect rows).
+pub(crate) fn input_active(j: usize, force_ok: &[bool; N_LEGS], thrust_on: bool) -> bool {
+    if (layout::U_G..layout::U_G + 12).contains(&j) {
+        force_ok[(j - layout::U_G) / 3]
+    } else if j >= layout::U_T {
+        thrust_on
+    } else {
+        true
+    }
+}
+
+/// Structural pattern of one interval's defect blocks for the force flags `f0`, `f1` of its two
+/// knots: the union of nonzeros at a few generic points whose inputs respect the flags (every
+/// exact zero there is structural). A foot without force on both knots has no moment arm in the
+/// torso rows, so its leg drops out of them: this is what makes a contact-aware pattern sparser
+/// than the model-wide one. Columns of inactive inputs are left out.
+pub(crate) fn interval_masks(
+    model: &Model,
+    f0: &[bool; N_LEGS],
+    f1: &[bool; N_LEGS],
+    thrust_on: bool,
+) -> IntervalMasks {
+    let mut g = Generic(12345);
     let mut mx0 = [[false; NT]; NT];
     let mut mx1 = [[false; NT]; NT];
     let mut mu0 = [[false; NU]; NT];
     let mut mu1 = [[false; NU]; NT];
-    let mut mf = [[[false; NT]; 3]; N_LEGS];
     let mut k0 = KnotLin::zeros();
     let mut k1 = KnotLin::zeros();
     let mut il = IntervalLin::zeros();
-    let mut jfull = Jac3x::zeros();
-    let mut jf = SMatrix::<f64, 3, NT>::zeros();
     for _ in 0..3 {
-        let mut gen = || {
-            let mut x = State::zeros();
-            for leg in 0..N_LEGS {
-                layout::set_leg_q(&mut x, leg, &Vector3::new(0.4 * rnd(), 0.3 * rnd(), 0.28 + 0.02 * rnd()));
-                layout::set_leg_qd(&mut x, leg, &Vector3::new(rnd(), rnd(), rnd()));
-            }
-            let r = hrom::so3::exp(&Vector3::new(rnd(), rnd(), rnd()));
-            layout::set_rotation(&mut x, &r);
-            layout::set_position(&mut x, &Vector3::new(rnd(), rnd(), 0.25 + 0.1 * rnd()));
-            layout::set_omega(&mut x, &Vector3::new(rnd(), rnd(), rnd()));
-            layout::set_velocity(&mut x, &Vector3::new(rnd(), rnd(), rnd()));
-            let mut u = Input::zeros();
-            for i in 0..NU {
-                u[i] = 10.0 * rnd();
-            }
-            (x, u)
-        };
-        let (x0, u0) = gen();
-        let (x1, u1) = gen();
+        let (x0, u0) = g.knot(f0, thrust_on);
+        let (x1, u1) = g.knot(f1, thrust_on);
         k0.eval(model, &x0, &u0);
         k1.eval(model, &x1, &u1);
         il.eval(model, KnotData { x: &x0, u: &u0, lin: &k0 }, KnotData { x: &x1, u: &u1, lin: &k1 }, 0.05);
@@ -64,10 +102,29 @@ pub(crate) fn structural_masks(model: &Model) -> Masks {
                 mx1[i][j] |= il.Gx1[(i, j)] != 0.0;
             }
             for j in 0..NU {
-                mu0[i][j] |= il.Gu0[(i, j)] != 0.0;
-                mu1[i][j] |= il.Gu1[(i, j)] != 0.0;
+                mu0[i][j] |= il.Gu0[(i, j)] != 0.0 && input_active(j, f0, thrust_on);
+                mu1[i][j] |= il.Gu1[(i, j)] != 0.0 && input_active(j, f1, thrust_on);
             }
         }
+    }
+    IntervalMasks {
+        x0: list(NT, NT, |i, j| mx0[i][j]),
+        u0: list(NT, NU, |i, j| mu0[i][j]),
+        x1: list(NT, NT, |i, j| mx1[i][j]),
+        u1: list(NT, NU, |i, j| mu1[i][j]),
+    }
+}
+
+/// Structural pattern of each foot's tangent position Jacobian (independent of the schedule).
+pub(crate) fn foot_masks(model: &Model) -> FootMasks {
+    let mut g = Generic(54321);
+    let mut mf = [[[false; NT]; 3]; N_LEGS];
+    let mut k1 = KnotLin::zeros();
+    let mut jfull = Jac3x::zeros();
+    let mut jf = SMatrix::<f64, 3, NT>::zeros();
+    for _ in 0..3 {
+        let (x1, u1) = g.knot(&[true; N_LEGS], true);
+        k1.eval(model, &x1, &u1);
         for (leg, m) in mf.iter_mut().enumerate() {
             foot_position_jacobian(&model.params, &x1, leg, &mut jfull);
             right_tangent(&jfull, &k1.E, &mut jf);
@@ -78,33 +135,40 @@ pub(crate) fn structural_masks(model: &Model) -> Masks {
             }
         }
     }
-    let list = |m: &dyn Fn(usize, usize) -> bool, c: usize| {
-        let mut v = Vec::new();
-        for i in 0..NT {
-            for j in 0..c {
-                if m(i, j) {
-                    v.push((i, j));
-                }
+    core::array::from_fn(|leg| list(3, NT, |i, j| mf[leg][i][j]))
+}
+
+/// Row-major list of the `true` entries of an `r × c` mask.
+fn list(r: usize, c: usize, m: impl Fn(usize, usize) -> bool) -> Vec<(usize, usize)> {
+    let mut v = Vec::new();
+    for i in 0..r {
+        for j in 0..c {
+            if m(i, j) {
+                v.push((i, j));
             }
         }
-        v
-    };
-    let foot = core::array::from_fn(|leg| {
-        let mut v = Vec::new();
-        for i in 0..3 {
-            for j in 0..NT {
-                if mf[leg][i][j] {
-                    v.push((i, j));
-                }
-            }
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hrom::Params;
+
+    /// Contact-aware patterns are subsets of the all-feet pattern and strictly sparser when
+    /// feet carry no force.
+    #[test]
+    fn swing_feet_drop_out_of_the_pattern() {
+        let m = Model::new(Params::husky(), 0.5).unwrap();
+        let all = interval_masks(&m, &[true; N_LEGS], &[true; N_LEGS], true);
+        let trot = [true, false, false, true];
+        let some = interval_masks(&m, &trot, &trot, true);
+        let nnz = |k: &IntervalMasks| k.x0.len() + k.u0.len() + k.x1.len() + k.u1.len();
+        for (a, b) in [(&some.x0, &all.x0), (&some.u0, &all.u0), (&some.x1, &all.x1), (&some.u1, &all.u1)] {
+            assert!(a.iter().all(|e| b.contains(e)));
         }
-        v
-    });
-    Masks {
-        x0: list(&|i, j| mx0[i][j], NT),
-        u0: list(&|i, j| mu0[i][j], NU),
-        x1: list(&|i, j| mx1[i][j], NT),
-        u1: list(&|i, j| mu1[i][j], NU),
-        foot,
+        eprintln!("nnz {} vs {}", nnz(&some), nnz(&all));
+        assert!(nnz(&some) < nnz(&all), "{} vs {}", nnz(&some), nnz(&all));
     }
 }

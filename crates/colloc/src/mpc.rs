@@ -29,7 +29,10 @@ impl Mpc {
     /// Validates the settings and builds the workspace.
     pub fn new(model: Model, settings: MpcSettings) -> Result<Self, CollocError> {
         settings.validate()?;
-        let problem = Problem::new(model, settings.problem, settings.scp)?;
+        let mut problem = Problem::new(model, settings.problem, settings.scp)?;
+        // every contact-pattern structure of one gait period (and a knot step more), so that no
+        // tick pays for a Clarabel set-up
+        problem.prebuild_structures(settings.problem.gait.period + settings.problem.h());
         let n = problem.n;
         Ok(Self {
             problem,
@@ -50,6 +53,18 @@ impl Mpc {
     /// Forgets the previous plan (the next tick cold-starts).
     pub fn reset(&mut self) {
         self.has_prev = false;
+    }
+
+    /// QP structures (Clarabel set-ups) built so far, including those built by `new` for every
+    /// contact pattern of one gait period; a count that grows during a run means ticks paid
+    /// for a set-up (a start time outside the prebuilt set).
+    pub fn structures_built(&self) -> u64 {
+        self.problem.structures_built
+    }
+
+    #[cfg(test)]
+    pub(crate) fn problem_mut(&mut self) -> &mut Problem {
+        &mut self.problem
     }
 
     /// Number of ticks run.

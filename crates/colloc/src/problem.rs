@@ -15,26 +15,28 @@
 //! relative to ‖b‖∞); the trust-region rows are `±δ_i / (r σ_i) ≤ 1`, so a new radius changes A
 //! values, never the pattern.
 //!
-//! Swing feet carry no force: the GRF columns of a foot that is not in stance on both sides of a
-//! knot are zeroed in the defect rows (values only, the pattern is unchanged) and its GRF is set
-//! to exactly zero in the plan. With `T_max = 0` thrust is removed the same way.
+//! Swing feet carry no force: a foot that is not in stance on both sides of a knot has its GRF
+//! fixed at exactly zero there; its GRF columns, and the moment-arm entries of its leg where it
+//! is force-free at both ends of an interval, are left out of the defect pattern (one QP
+//! structure per contact pattern, see [`crate::structure`]). With `T_max = 0` thrust is removed
+//! the same way.
 #![allow(non_snake_case)]
 
 use crate::error::CollocError;
-use crate::masks::{structural_masks, Masks};
+use crate::masks::{foot_masks, input_active, FootMasks, IntervalMasks};
 use crate::qp::{Pattern, QpData, QpOptions, QpResult};
 use crate::settings::{ProblemSettings, ScpSettings};
+use crate::structure::{Slots, Structure, STRUCTURE_CACHE};
 use crate::transcription::{
     right_tangent, tangent_error, IntervalLin, KnotData, KnotLin, NT, T_P, T_QD, T_TH, T_V, T_W,
 };
-use clarabel::solver::SupportedConeT;
 use hrom::kinematics::{foot_position, foot_position_jacobian};
 use hrom::layout::{self, U_G, U_L, U_T};
 use hrom::{Input, Jac3x, Model, State, NU, N_LEGS};
 use nalgebra::{SMatrix, Vector3};
 
 /// Variables per knot in the QP.
-const NZ: usize = NT + NU;
+pub(crate) const NZ: usize = NT + NU;
 
 /// Nonlinear merit of an iterate.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -89,12 +91,24 @@ pub(crate) struct Problem {
     pub(crate) jfull: Jac3x,
     // --- QP
     pub(crate) qp: QpData,
-    pub(crate) masks: Masks,
-    slots: Slots,
+    /// Defect patterns of the active structure, per interval.
+    pub(crate) int_masks: Vec<IntervalMasks>,
+    pub(crate) feet_masks: FootMasks,
+    pub(crate) slots: Slots,
+    /// Force flags the active structure was built for (empty before the first `set_horizon`).
+    pub(crate) active_key: Vec<[bool; N_LEGS]>,
+    /// Inactive structures, most recently used last (see [`crate::structure`]).
+    pub(crate) cache: Vec<Structure>,
+    /// Use counter for least-recently-used eviction.
+    pub(crate) uses: u64,
+    /// QP structures built so far (each one a Clarabel set-up).
+    pub(crate) structures_built: u64,
+    /// Whether the last `set_horizon` had to build its structure.
+    pub(crate) last_structure_built: bool,
     pub(crate) qdiag: [f64; NT],
     pub(crate) rdiag: [f64; NU],
     pub(crate) sigma: [f64; NZ],
-    box_rows: Vec<BoxRow>,
+    pub(crate) box_rows: Vec<BoxRow>,
     pub(crate) tr_vars: Vec<(usize, f64)>,
     pub(crate) nu_max: f64,
     pub(crate) nu_sol: Vec<f64>,
@@ -104,40 +118,32 @@ pub(crate) struct Problem {
 }
 
 #[derive(Clone, Copy)]
-enum BoxKind {
+pub(crate) enum BoxKind {
     State(usize, usize, f64),
     Input(usize, usize, f64),
 }
 
 #[derive(Clone, Copy)]
-struct BoxRow {
-    kind: BoxKind,
-    sign: f64,
-}
-
-struct Slots {
-    def: Vec<usize>,
-    feet: Vec<usize>,
-    fric: usize,
-    tr: usize,
-    term: usize,
+pub(crate) struct BoxRow {
+    pub(crate) kind: BoxKind,
+    pub(crate) sign: f64,
 }
 
 /// Force scale (N) of the cone rows: rows are divided by it so that every `b` entry is O(1)
 /// (Clarabel's feasibility tolerance is relative to ‖b‖∞).
-const F_SCALE: f64 = 20.0;
+pub(crate) const F_SCALE: f64 = 20.0;
 
-struct Rows {
-    init: usize,
-    def: usize,
-    feet: usize,
-    term: usize,
-    nu: usize,
-    tr: usize,
-    boxes: usize,
-    fric: usize,
-    thrust: usize,
-    m: usize,
+pub(crate) struct Rows {
+    pub(crate) init: usize,
+    pub(crate) def: usize,
+    pub(crate) feet: usize,
+    pub(crate) term: usize,
+    pub(crate) nu: usize,
+    pub(crate) tr: usize,
+    pub(crate) boxes: usize,
+    pub(crate) fric: usize,
+    pub(crate) thrust: usize,
+    pub(crate) m: usize,
 }
 
 pub(crate) fn var_x(k: usize) -> usize {
@@ -145,17 +151,17 @@ pub(crate) fn var_x(k: usize) -> usize {
 }
 
 impl Problem {
-    fn var_u(&self, k: usize) -> usize {
+    pub(crate) fn var_u(&self, k: usize) -> usize {
         NT * self.n + NU * k
     }
-    fn var_nup(&self, j: usize) -> usize {
+    pub(crate) fn var_nup(&self, j: usize) -> usize {
         NZ * self.n + j
     }
-    fn var_num(&self, j: usize) -> usize {
+    pub(crate) fn var_num(&self, j: usize) -> usize {
         NZ * self.n + self.nc + j
     }
 
-    fn rows(&self) -> Rows {
+    pub(crate) fn rows(&self) -> Rows {
         let n = self.n;
         let init = 0;
         let def = init + NT;
@@ -176,7 +182,7 @@ impl Problem {
         scp.validate()?;
         let n = ps.knots;
         let nc = (NT + 12) * (n - 1) + 3;
-        let masks = structural_masks(&model);
+        let feet_masks = foot_masks(&model);
         let lim = model.params.limits;
         // Trust-region scales σ per tangent state / input entry.
         let mut sigma = [0.0; NZ];
@@ -231,8 +237,14 @@ impl Problem {
                 vec![],
                 QpOptions { max_iter: 1, tol: 1e-8, refinement: true },
             ),
-            masks,
-            slots: Slots { def: vec![], feet: vec![], fric: 0, tr: 0, term: 0 },
+            int_masks: vec![],
+            feet_masks,
+            slots: Slots::default(),
+            active_key: vec![],
+            cache: Vec::with_capacity(STRUCTURE_CACHE + 1),
+            uses: 0,
+            structures_built: 0,
+            last_structure_built: false,
             qdiag: [0.0; NT],
             rdiag: [0.0; NU],
             sigma,
@@ -276,153 +288,8 @@ impl Problem {
                 p.box_rows.push(BoxRow { kind: BoxKind::Input(k, U_G + 3 * leg + 2, ps.grf_max), sign: 1.0 });
             }
         }
-        p.build_qp();
         p.set_weights();
         Ok(p)
-    }
-
-    fn build_qp(&mut self) {
-        let n = self.n;
-        let r = self.rows();
-        let mut pat = Pattern::default();
-        for i in 0..NT {
-            pat.push(r.init + i, var_x(0) + i);
-        }
-        let mut def = Vec::with_capacity(n - 1);
-        for k in 0..n - 1 {
-            def.push(pat.len());
-            let row = r.def + NT * k;
-            for &(i, j) in &self.masks.x0 {
-                pat.push(row + i, var_x(k) + j);
-            }
-            for &(i, j) in &self.masks.u0 {
-                pat.push(row + i, self.var_u(k) + j);
-            }
-            for &(i, j) in &self.masks.x1 {
-                pat.push(row + i, var_x(k + 1) + j);
-            }
-            for &(i, j) in &self.masks.u1 {
-                pat.push(row + i, self.var_u(k + 1) + j);
-            }
-            for i in 0..NT {
-                pat.push(row + i, self.var_nup(NT * k + i));
-            }
-            for i in 0..NT {
-                pat.push(row + i, self.var_num(NT * k + i));
-            }
-        }
-        let mut feet = Vec::with_capacity((n - 1) * N_LEGS);
-        for k in 1..n {
-            for leg in 0..N_LEGS {
-                feet.push(pat.len());
-                let row = r.feet + 12 * (k - 1) + 3 * leg;
-                let j0 = NT * (n - 1) + 12 * (k - 1) + 3 * leg;
-                for &(i, j) in &self.masks.foot[leg] {
-                    pat.push(row + i, var_x(k) + j);
-                }
-                for i in 0..3 {
-                    pat.push(row + i, self.var_nup(j0 + i));
-                }
-                for i in 0..3 {
-                    pat.push(row + i, self.var_num(j0 + i));
-                }
-            }
-        }
-        let term_slot = pat.len();
-        for i in 0..3 {
-            let j = (NT + 12) * (n - 1) + i;
-            pat.push(r.term + i, var_x(n - 1) + T_V + i);
-            pat.push(r.term + i, self.var_nup(j));
-            pat.push(r.term + i, self.var_num(j));
-        }
-        let nu_slot = pat.len();
-        for j in 0..self.nc {
-            pat.push(r.nu + 2 * j, self.var_nup(j));
-            pat.push(r.nu + 2 * j + 1, self.var_num(j));
-        }
-        let tr_slot = pat.len();
-        for (a, &(v, _)) in self.tr_vars.iter().enumerate() {
-            pat.push(r.tr + 2 * a, v);
-            pat.push(r.tr + 2 * a + 1, v);
-        }
-        for (a, br) in self.box_rows.iter().enumerate() {
-            let v = match br.kind {
-                BoxKind::State(k, i, _) => var_x(k) + i,
-                BoxKind::Input(k, i, _) => self.var_u(k) + i,
-            };
-            pat.push(r.boxes + a, v);
-        }
-        let fric = pat.len();
-        for k in 0..n {
-            for leg in 0..N_LEGS {
-                let row = r.fric + 12 * k + 3 * leg;
-                let c = self.var_u(k) + U_G + 3 * leg;
-                pat.push(row, c + 2);
-                pat.push(row + 1, c);
-                pat.push(row + 2, c + 1);
-            }
-        }
-        for k in 0..n {
-            for i in 0..3 {
-                pat.push(r.thrust + 4 * k + 1 + i, self.var_u(k) + U_T + i);
-            }
-        }
-        let nvar = NZ * n + 2 * self.nc;
-        let n_zero = r.nu;
-        let n_nn = r.fric - r.nu;
-        let mut cones = vec![SupportedConeT::ZeroConeT(n_zero), SupportedConeT::NonnegativeConeT(n_nn)];
-        for _ in 0..N_LEGS * n {
-            cones.push(SupportedConeT::SecondOrderConeT(3));
-        }
-        for _ in 0..n {
-            cones.push(SupportedConeT::SecondOrderConeT(4));
-        }
-        self.qp = QpData::new(
-            nvar,
-            r.m,
-            &pat,
-            NZ * n,
-            cones,
-            QpOptions {
-                max_iter: self.scp.qp_max_iter,
-                tol: self.scp.qp_tol,
-                refinement: self.scp.qp_refinement,
-            },
-        );
-        self.slots = Slots { def, feet, fric, tr: tr_slot, term: term_slot };
-        // constant entries
-        let s = &mut self.qp.a_slot;
-        for v in s.iter_mut().take(NT) {
-            *v = 1.0;
-        }
-        let mut idx = nu_slot;
-        for _ in 0..self.nc {
-            s[idx] = -1.0;
-            s[idx + 1] = -1.0;
-            idx += 2;
-        }
-        for _ in 0..self.tr_vars.len() {
-            s[idx] = 1.0;
-            s[idx + 1] = -1.0;
-            idx += 2;
-        }
-        for br in &self.box_rows {
-            s[idx] = br.sign / box_scale(br);
-            idx += 1;
-        }
-        debug_assert_eq!(idx, self.slots.fric);
-        let mu = self.ps.mu;
-        for _ in 0..N_LEGS * n {
-            s[idx] = -mu / F_SCALE;
-            s[idx + 1] = -1.0 / F_SCALE;
-            s[idx + 2] = -1.0 / F_SCALE;
-            idx += 3;
-        }
-        for _ in 0..3 * n {
-            s[idx] = -1.0 / F_SCALE;
-            idx += 1;
-        }
-        debug_assert_eq!(idx, s.len());
     }
 
     fn set_weights(&mut self) {
@@ -547,22 +414,23 @@ impl Problem {
         // ---- A values: defects
         for k in 0..n - 1 {
             let il = &self.ints[k];
+            let mk = &self.int_masks[k];
             let mut s = self.slots.def[k];
             let a = &mut self.qp.a_slot;
-            for &(i, j) in &self.masks.x0 {
+            for &(i, j) in &mk.x0 {
                 a[s] = il.Gx0[(i, j)];
                 s += 1;
             }
-            for &(i, j) in &self.masks.u0 {
-                a[s] = if input_active(j, &self.force_ok[k], thrust_on) { il.Gu0[(i, j)] } else { 0.0 };
+            for &(i, j) in &mk.u0 {
+                a[s] = il.Gu0[(i, j)];
                 s += 1;
             }
-            for &(i, j) in &self.masks.x1 {
+            for &(i, j) in &mk.x1 {
                 a[s] = il.Gx1[(i, j)];
                 s += 1;
             }
-            for &(i, j) in &self.masks.u1 {
-                a[s] = if input_active(j, &self.force_ok[k + 1], thrust_on) { il.Gu1[(i, j)] } else { 0.0 };
+            for &(i, j) in &mk.u1 {
+                a[s] = il.Gu1[(i, j)];
                 s += 1;
             }
             for _ in 0..NT {
@@ -586,7 +454,7 @@ impl Problem {
                 right_tangent(&self.jfull, e, jf);
                 let mut s = self.slots.feet[(k - 1) * N_LEGS + leg];
                 let a = &mut self.qp.a_slot;
-                for &(i, j) in &self.masks.foot[leg] {
+                for &(i, j) in &self.feet_masks[leg] {
                     a[s] = jf[(i, j)];
                     s += 1;
                 }
@@ -773,19 +641,8 @@ impl Problem {
 }
 
 /// Row scale of a box row (its bound's magnitude, at least 0.1).
-fn box_scale(br: &BoxRow) -> f64 {
+pub(crate) fn box_scale(br: &BoxRow) -> f64 {
     match br.kind {
         BoxKind::State(_, _, b) | BoxKind::Input(_, _, b) => b.abs().max(0.1),
-    }
-}
-
-/// Whether input entry `j` is a decision at a knot with these force flags.
-fn input_active(j: usize, force_ok: &[bool; N_LEGS], thrust_on: bool) -> bool {
-    if (U_G..U_G + 12).contains(&j) {
-        force_ok[(j - U_G) / 3]
-    } else if j >= U_T {
-        thrust_on
-    } else {
-        true
     }
 }

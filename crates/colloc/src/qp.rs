@@ -1,4 +1,5 @@
-//! The convex subproblem as Clarabel data, built once per horizon shape and updated in place.
+//! The convex subproblem as Clarabel data, built once per horizon shape (knots and contact
+//! pattern, see [`crate::structure`]) and updated in place.
 //!
 //! Sparsity is fixed at construction: entries are registered as *slots* `(row, col)` in a fixed
 //! order, sorted once into CSC, and every SCP iteration writes slot values (structural zeros
@@ -178,17 +179,8 @@ impl QpData {
             self.a_nz[p] = self.a_slot[s];
         }
         if self.solver.is_none() {
-            let P = self.p_csc();
-            let A = CscMatrix::new(
-                self.m,
-                self.n,
-                self.a_colptr.clone(),
-                self.a_rowval.clone(),
-                self.a_nz.clone(),
-            );
-            match DefaultSolver::new(&P, &self.q, &A, &self.b, &self.cones, self.settings.clone()) {
-                Ok(s) => self.solver = Some(s),
-                Err(_) => return QpResult { status: SolverStatus::NumericalError, iterations: 0 },
+            if !self.build_solver() {
+                return QpResult { status: SolverStatus::NumericalError, iterations: 0 };
             }
         } else if let Some(s) = self.solver.as_mut() {
             let ok = s.update_P(&self.p_diag).is_ok()
@@ -206,6 +198,30 @@ impl QpData {
             }
             None => QpResult { status: SolverStatus::NumericalError, iterations: 0 },
         }
+    }
+
+    /// Builds the Clarabel solver (KKT pattern, ordering, symbolic factorisation, workspaces)
+    /// from the current values unless it exists; later solves only update values. Returns false
+    /// if Clarabel refuses the data.
+    pub(crate) fn build_solver(&mut self) -> bool {
+        if self.solver.is_some() {
+            return true;
+        }
+        let P = self.p_csc();
+        let A =
+            CscMatrix::new(self.m, self.n, self.a_colptr.clone(), self.a_rowval.clone(), self.a_nz.clone());
+        match DefaultSolver::new(&P, &self.q, &A, &self.b, &self.cones, self.settings.clone()) {
+            Ok(s) => {
+                self.solver = Some(s);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn pattern(&self) -> (&[usize], &[usize]) {
+        (&self.a_colptr, &self.a_rowval)
     }
 
     /// Primal solution of the last solve (length n), empty before the first.

@@ -42,11 +42,15 @@ fn mpc_tick_allocations() {
     let model = Model::new(p, 45f64.to_radians()).unwrap();
     let settings = MpcSettings::default();
     let dt = settings.problem.h();
+    let period = settings.problem.gait.period;
     let mut mpc = Mpc::new(model, settings).unwrap();
     let mut x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
     let mut s = PlanSample::default();
-    // warm-up: the first tick builds the Clarabel solver
-    for i in 0..2 {
+    // warm-up: `Mpc::new` built one Clarabel workspace per contact pattern of a gait period; the
+    // first tick cold-starts with a tighter tolerance, which the first warm tick on that
+    // pattern resets (one settings clone). One gait period of ticks visits every pattern.
+    let warm_up = (period / dt).round() as usize + 2;
+    for i in 0..warm_up {
         mpc.tick(i as f64 * dt, &x).unwrap();
         mpc.sample((i + 1) as f64 * dt, &mut s);
         x = s.x;
@@ -54,7 +58,7 @@ fn mpc_tick_allocations() {
     let ticks = 10;
     let mut solves = 0;
     ON.store(true, Ordering::SeqCst);
-    for i in 2..2 + ticks {
+    for i in warm_up..warm_up + ticks {
         solves += mpc.tick(i as f64 * dt, &x).unwrap().report.qp_solves;
         mpc.sample((i + 1) as f64 * dt, &mut s);
         x = s.x;

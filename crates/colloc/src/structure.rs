@@ -1,0 +1,329 @@
+//! QP structures per contact pattern.
+//!
+//! The sparsity of the linearised defects depends on which feet may carry force: a foot with zero
+//! GRF at both ends of an interval has no moment arm in the torso rows, so its leg angles and
+//! rates drop out of them, and its GRF columns vanish. Leaving those entries in the pattern as
+//! structural zeros (one pattern for every gait phase) makes Clarabel's sparse LDL factor dense
+//! 4-leg blocks; leaving them out roughly halves the torso-row coupling in a trot.
+//!
+//! A *structure* is the Clarabel problem (pattern, solver workspace, slot map) for one horizon
+//! shape — knots and the per-knot force flags. Within a structure every SCP iteration only
+//! updates values, as before. A periodic gait on the knot grid visits a small, fixed set of
+//! flag patterns (8 for the default trot MPC), so the [`crate::Mpc`] builds them all at
+//! construction ([`Problem::prebuild_structures`]) and swaps between them by gait phase with no
+//! allocation and no symbolic factorisation in a tick; a pattern outside that set (an unusual
+//! start time) is built on first use and kept, the least recently used of at most
+//! [`STRUCTURE_CACHE`] being dropped.
+#![allow(non_snake_case)]
+
+use crate::masks::{interval_masks, IntervalMasks};
+use crate::problem::{box_scale, var_x, BoxKind, Problem, F_SCALE, NZ};
+use crate::qp::{Pattern, QpData, QpOptions};
+use crate::transcription::{NT, T_V};
+use clarabel::solver::SupportedConeT;
+use hrom::layout::{U_G, U_T};
+use hrom::N_LEGS;
+
+/// Most QP structures kept per problem (each holds a Clarabel workspace of a few MB).
+pub(crate) const STRUCTURE_CACHE: usize = 24;
+
+/// First slot of each block of A entries in the active pattern.
+#[derive(Debug, Default)]
+pub(crate) struct Slots {
+    pub(crate) def: Vec<usize>,
+    pub(crate) feet: Vec<usize>,
+    pub(crate) fric: usize,
+    pub(crate) tr: usize,
+    pub(crate) term: usize,
+}
+
+/// An inactive QP structure kept for reuse.
+pub(crate) struct Structure {
+    key: Vec<[bool; N_LEGS]>,
+    qp: QpData,
+    slots: Slots,
+    masks: Vec<IntervalMasks>,
+    used: u64,
+}
+
+impl Problem {
+    /// Makes the QP structure of the current force flags (`force_ok`) the active one: a no-op
+    /// when it already is, a swap with a cached one, or a build. Returns whether it built one.
+    pub(crate) fn select_structure(&mut self) -> bool {
+        self.uses += 1;
+        if self.active_key == self.force_ok {
+            return false;
+        }
+        let hit = self.cache.iter().position(|s| s.key == self.force_ok);
+        let built = hit.is_none();
+        let mut s = match hit {
+            Some(i) => self.cache.remove(i),
+            None => {
+                if self.cache.len() >= STRUCTURE_CACHE {
+                    let lru = (0..self.cache.len()).min_by_key(|&i| self.cache[i].used).unwrap_or(0);
+                    self.cache.remove(lru);
+                }
+                Structure {
+                    key: vec![],
+                    qp: QpData::new(1, 1, &Pattern::default(), 0, vec![], self.qp_options()),
+                    slots: Slots::default(),
+                    masks: vec![],
+                    used: 0,
+                }
+            }
+        };
+        std::mem::swap(&mut s.key, &mut self.active_key);
+        std::mem::swap(&mut s.qp, &mut self.qp);
+        std::mem::swap(&mut s.slots, &mut self.slots);
+        std::mem::swap(&mut s.masks, &mut self.int_masks);
+        s.used = self.uses;
+        if !s.key.is_empty() {
+            self.cache.push(s);
+        }
+        if built {
+            self.active_key.clone_from(&self.force_ok);
+            let thrust_on = self.thrust_enabled();
+            self.int_masks = (0..self.n - 1)
+                .map(|k| interval_masks(&self.model, &self.force_ok[k], &self.force_ok[k + 1], thrust_on))
+                .collect();
+            self.build_qp();
+            self.structures_built += 1;
+        }
+        built
+    }
+
+    /// Builds (with their Clarabel workspaces) the structures of every horizon start over
+    /// `span` seconds, sampled 16 times per knot step, so that later ticks at any start time in
+    /// a periodic schedule find theirs ready. Leaves the force flags of the last sample; the
+    /// next `set_horizon` sets them again.
+    pub(crate) fn prebuild_structures(&mut self, span: f64) {
+        let h = self.ps.h();
+        let samples = (span / h * 16.0).ceil() as usize;
+        for i in 0..samples {
+            self.set_force_flags(i as f64 * h / 16.0);
+            if self.select_structure() {
+                // set-up and one solve of the all-zero problem: Clarabel sizes its remaining
+                // workspaces on a first solve
+                let _ = self.qp.solve();
+            }
+            if self.cache.len() + 1 >= STRUCTURE_CACHE {
+                break;
+            }
+        }
+    }
+
+    fn qp_options(&self) -> QpOptions {
+        QpOptions { max_iter: self.scp.qp_max_iter, tol: self.scp.qp_tol, refinement: self.scp.qp_refinement }
+    }
+
+    /// Builds the QP pattern for the current force flags into the active fields.
+    fn build_qp(&mut self) {
+        let n = self.n;
+        let r = self.rows();
+        let mut pat = Pattern::default();
+        for i in 0..NT {
+            pat.push(r.init + i, var_x(0) + i);
+        }
+        let mut def = Vec::with_capacity(n - 1);
+        for k in 0..n - 1 {
+            def.push(pat.len());
+            let row = r.def + NT * k;
+            let mk = &self.int_masks[k];
+            for &(i, j) in &mk.x0 {
+                pat.push(row + i, var_x(k) + j);
+            }
+            for &(i, j) in &mk.u0 {
+                pat.push(row + i, self.var_u(k) + j);
+            }
+            for &(i, j) in &mk.x1 {
+                pat.push(row + i, var_x(k + 1) + j);
+            }
+            for &(i, j) in &mk.u1 {
+                pat.push(row + i, self.var_u(k + 1) + j);
+            }
+            for i in 0..NT {
+                pat.push(row + i, self.var_nup(NT * k + i));
+            }
+            for i in 0..NT {
+                pat.push(row + i, self.var_num(NT * k + i));
+            }
+        }
+        let mut feet = Vec::with_capacity((n - 1) * N_LEGS);
+        for k in 1..n {
+            for leg in 0..N_LEGS {
+                feet.push(pat.len());
+                let row = r.feet + 12 * (k - 1) + 3 * leg;
+                let j0 = NT * (n - 1) + 12 * (k - 1) + 3 * leg;
+                for &(i, j) in &self.feet_masks[leg] {
+                    pat.push(row + i, var_x(k) + j);
+                }
+                for i in 0..3 {
+                    pat.push(row + i, self.var_nup(j0 + i));
+                }
+                for i in 0..3 {
+                    pat.push(row + i, self.var_num(j0 + i));
+                }
+            }
+        }
+        let term_slot = pat.len();
+        for i in 0..3 {
+            let j = (NT + 12) * (n - 1) + i;
+            pat.push(r.term + i, var_x(n - 1) + T_V + i);
+            pat.push(r.term + i, self.var_nup(j));
+            pat.push(r.term + i, self.var_num(j));
+        }
+        let nu_slot = pat.len();
+        for j in 0..self.nc {
+            pat.push(r.nu + 2 * j, self.var_nup(j));
+            pat.push(r.nu + 2 * j + 1, self.var_num(j));
+        }
+        let tr_slot = pat.len();
+        for (a, &(v, _)) in self.tr_vars.iter().enumerate() {
+            pat.push(r.tr + 2 * a, v);
+            pat.push(r.tr + 2 * a + 1, v);
+        }
+        for (a, br) in self.box_rows.iter().enumerate() {
+            let v = match br.kind {
+                BoxKind::State(k, i, _) => var_x(k) + i,
+                BoxKind::Input(k, i, _) => self.var_u(k) + i,
+            };
+            pat.push(r.boxes + a, v);
+        }
+        let fric = pat.len();
+        for k in 0..n {
+            for leg in 0..N_LEGS {
+                let row = r.fric + 12 * k + 3 * leg;
+                let c = self.var_u(k) + U_G + 3 * leg;
+                pat.push(row, c + 2);
+                pat.push(row + 1, c);
+                pat.push(row + 2, c + 1);
+            }
+        }
+        for k in 0..n {
+            for i in 0..3 {
+                pat.push(r.thrust + 4 * k + 1 + i, self.var_u(k) + U_T + i);
+            }
+        }
+        let nvar = NZ * n + 2 * self.nc;
+        let n_zero = r.nu;
+        let n_nn = r.fric - r.nu;
+        let mut cones = vec![SupportedConeT::ZeroConeT(n_zero), SupportedConeT::NonnegativeConeT(n_nn)];
+        for _ in 0..N_LEGS * n {
+            cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+        for _ in 0..n {
+            cones.push(SupportedConeT::SecondOrderConeT(4));
+        }
+        self.qp = QpData::new(nvar, r.m, &pat, NZ * n, cones, self.qp_options());
+        self.slots = Slots { def, feet, fric, tr: tr_slot, term: term_slot };
+        // constant entries
+        let s = &mut self.qp.a_slot;
+        for v in s.iter_mut().take(NT) {
+            *v = 1.0;
+        }
+        let mut idx = nu_slot;
+        for _ in 0..self.nc {
+            s[idx] = -1.0;
+            s[idx + 1] = -1.0;
+            idx += 2;
+        }
+        for _ in 0..self.tr_vars.len() {
+            s[idx] = 1.0;
+            s[idx + 1] = -1.0;
+            idx += 2;
+        }
+        for br in &self.box_rows {
+            s[idx] = br.sign / box_scale(br);
+            idx += 1;
+        }
+        debug_assert_eq!(idx, self.slots.fric);
+        let mu = self.ps.mu;
+        for _ in 0..N_LEGS * n {
+            s[idx] = -mu / F_SCALE;
+            s[idx + 1] = -1.0 / F_SCALE;
+            s[idx + 2] = -1.0 / F_SCALE;
+            idx += 3;
+        }
+        for _ in 0..3 * n {
+            s[idx] = -1.0 / F_SCALE;
+            idx += 1;
+        }
+        debug_assert_eq!(idx, s.len());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::MpcSettings;
+    use clarabel::algebra::CscMatrix;
+    use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+
+    /// `(nnz(L), Σ_j nnz(L_j)²)` of QDLDL's AMD-ordered factor of the KKT pattern
+    /// `[I Aᵀ; A −I]` of the active structure (the flop count of the numeric factorisation up to
+    /// a constant; Clarabel factors this pattern once per interior-point iteration).
+    fn factor_cost(p: &Problem) -> (usize, usize) {
+        let (n, m) = (p.qp.n, p.qp.m);
+        let (colptr, rowval) = p.qp.pattern();
+        let (mut ii, mut jj) = (vec![], vec![]);
+        for j in 0..n {
+            ii.push(j);
+            jj.push(j);
+            for &r in &rowval[colptr[j]..colptr[j + 1]] {
+                ii.push(j);
+                jj.push(n + r);
+            }
+        }
+        for r in n..n + m {
+            ii.push(r);
+            jj.push(r);
+        }
+        let v = vec![1.0; ii.len()];
+        let kkt = CscMatrix::new_from_triplets(n + m, n + m, ii, jj, v);
+        let signs = (0..n + m).map(|i| if i < n { 1 } else { -1 }).collect();
+        let opts = QDLDLSettingsBuilder::default().Dsigns(signs).build().unwrap();
+        let f = QDLDLFactorisation::new(&kkt, Some(opts)).unwrap();
+        let cp = &f.L.colptr;
+        (f.nnzL(), (0..n + m).map(|j| (cp[j + 1] - cp[j]).pow(2)).sum())
+    }
+
+    /// The reason for contact-aware structures: a trot horizon factors with fewer flops than
+    /// the all-feet pattern (the model-wide pattern used before).
+    #[test]
+    fn contact_aware_pattern_factors_cheaper() {
+        let s = MpcSettings::default();
+        let model = hrom::Model::new(hrom::Params::husky(), 0.7).unwrap();
+        let mut p = Problem::new(model, s.problem, s.scp).unwrap();
+        p.set_force_flags(0.0);
+        assert!(p.select_structure());
+        let (l_trot, f_trot) = factor_cost(&p);
+        p.force_ok.iter_mut().for_each(|f| *f = [true; N_LEGS]);
+        assert!(p.select_structure());
+        let (l_all, f_all) = factor_cost(&p);
+        println!("nnz(L) {l_trot} vs {l_all}, flops {f_trot} vs {f_all}");
+        assert!(l_trot < l_all && (f_trot as f64) < 0.9 * f_all as f64);
+        // back to the trot flags: a cache hit, nothing built
+        p.set_force_flags(0.0);
+        assert!(!p.select_structure());
+        assert_eq!(p.structures_built, 2);
+    }
+
+    /// An MPC prebuilds one gait period of structures; ticking through two periods at the closed
+    /// loop's 50 Hz builds none.
+    #[test]
+    fn mpc_ticks_build_no_structures() {
+        use hrom::layout::standing_state;
+        let pr = hrom::Params::husky();
+        let model = hrom::Model::new(pr, 0.5).unwrap();
+        let mut mpc = crate::Mpc::new(model, MpcSettings::default()).unwrap();
+        let pre = mpc.structures_built();
+        assert!(pre >= 2);
+        let x = standing_state(&nalgebra::Vector3::new(0.0, 0.0, pr.nominal_leg_length), pr.nominal_height());
+        let p = mpc.problem_mut();
+        for i in 0..50 {
+            p.set_horizon(0.02 * i as f64, &x).unwrap();
+            assert!(!p.last_structure_built, "tick {i} built a structure");
+        }
+        assert_eq!(p.structures_built, pre);
+    }
+}
