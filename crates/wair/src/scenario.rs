@@ -153,6 +153,18 @@ fn default_mpc() -> MpcSettings {
     m
 }
 
+/// Recursively replaces the entries of `base` by those of `top` (tables merge, values replace).
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 fn range(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), RunError> {
     let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
     if ok {
@@ -165,8 +177,18 @@ fn range(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), Run
 
 impl Scenario {
     /// Parses a TOML scenario; unknown keys and bad types are errors naming the key.
+    ///
+    /// The file is laid over the full default scenario, so a partial nested table keeps the
+    /// defaults of its place: `[mpc.problem]` with one key keeps the MPC's horizon and GRF bound,
+    /// not those of the open-loop planner that `ProblemSettings::default()` describes.
     pub fn from_toml(text: &str) -> Result<Self, RunError> {
-        toml::from_str(text).map_err(|e| RunError::Config(e.to_string()))
+        let cfg = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
+        // typed parse first: its errors name the key and the line
+        toml::from_str::<Self>(text).map_err(|e| cfg(&e))?;
+        let user: toml::Table = text.parse().map_err(|e| cfg(&e))?;
+        let mut merged = toml::Table::try_from(Self::default()).map_err(|e| cfg(&e))?;
+        overlay(&mut merged, user);
+        merged.try_into().map_err(|e| cfg(&e))
     }
 
     /// The full default scenario as TOML.
@@ -280,6 +302,20 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn partial_nested_tables_keep_their_context_defaults() {
+        let s = Scenario::from_toml("[mpc.problem.reference]\nheight = 0.25\n").unwrap();
+        let mut want = Scenario::default();
+        want.mpc.problem.reference.height = 0.25;
+        assert_eq!(s, want);
+        let s = Scenario::from_toml("slope_deg = 30.0\n[mpc.scp]\nqp_tol = 1e-4\n").unwrap();
+        assert_eq!(s.mpc.problem, Scenario::default().mpc.problem);
+        assert_eq!(s.mpc.scp.max_iterations, Scenario::default().mpc.scp.max_iterations);
+        assert_eq!((s.slope_deg, s.mpc.scp.qp_tol), (30.0, 1e-4));
+        let e = Scenario::from_toml("[mpc.problem]\nknotz = 3\n").unwrap_err().to_string();
+        assert!(e.contains("knotz"), "{e}");
+    }
 
     #[test]
     fn default_round_trips_through_toml() {
