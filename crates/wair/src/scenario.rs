@@ -283,6 +283,11 @@ impl Scenario {
         if self.mpc.problem.reference.speed != m.problem.reference.speed {
             return conflict("mpc.problem.reference.speed", "speed_mps");
         }
+        // the schedule comes from `gait`; only the swing apex is free
+        let (g, dg) = (self.mpc.problem.gait, m.problem.gait);
+        if g.period != dg.period || g.duty != dg.duty || g.phase_offset != dg.phase_offset {
+            return conflict("mpc.problem.gait (period, duty, phase_offset)", "gait");
+        }
         let plant = self.plant_config();
         plant.validate().map_err(RunError::Plant)?;
         let rate = 1.0 / plant.dt;
@@ -315,6 +320,10 @@ mod tests {
         assert_eq!((s.slope_deg, s.mpc.scp.qp_tol), (30.0, 1e-4));
         let e = Scenario::from_toml("[mpc.problem]\nknotz = 3\n").unwrap_err().to_string();
         assert!(e.contains("knotz"), "{e}");
+        // a schedule field that `gait` owns is refused, not silently replaced
+        let s = Scenario::from_toml("[mpc.problem.gait]\nperiod = 0.3\n").unwrap();
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("mpc.problem.gait"), "{e}");
     }
 
     #[test]
