@@ -91,10 +91,10 @@ fn thrusters_off_crawl_climbs_20_degrees() {
 }
 
 /// Thrusters off below atan(μ) with the default trot: the target is a successful climb.
-/// Measured: it does not hold — thrust-less trotting falls (tips back) from about 10–20° on,
-/// where the hind joints saturate at 10 N·m; see the README. Kept as a visible known failure.
+/// Measured: it does not hold — the thrust-less trot is not balanced even on flat ground (falls
+/// after 3.7 s at 0°, 0.67 s at 20°); see the README. Kept as a visible known failure.
 #[test]
-#[ignore = "known failure: thrust-less trotting falls from ~10-20 deg (README, Results)"]
+#[ignore = "known failure: the thrust-less trot falls on every slope, 0 deg included (README, Results)"]
 fn thrusters_off_gentle_slope_climbs() {
     let gentle = thrust_off(20.0, wair::GaitKind::Trot);
     assert!(!gentle.fell, "20° without thrust fell: {}", gentle.fall_reason);

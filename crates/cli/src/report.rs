@@ -20,6 +20,7 @@ mod timeseries;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Context};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use wairlog::{ReadOptions, WairLog};
@@ -84,6 +85,40 @@ pub(crate) trait Figure {
 
 /// Font family of every text.
 pub(crate) const FONT: &str = "sans-serif";
+
+/// Plot panel in data coordinates (f64 on both axes).
+pub(crate) type Panel<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Axis titles `x`, `y` and tick labels of a panel at font size `size` (titles one larger).
+pub(crate) fn axes<DB: DrawingBackend>(
+    chart: &mut Panel<'_, DB>,
+    x: &str,
+    y: &str,
+    size: u32,
+) -> DrawResult<DB> {
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(y)
+        .label_style((FONT, size))
+        .axis_desc_style((FONT, size + 1))
+        .draw()
+}
+
+/// The series legend of a panel at `pos`, font size `size`, on a translucent white box.
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Panel<'a, DB>,
+    pos: SeriesLabelPosition,
+    size: u32,
+) -> DrawResult<DB> {
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, size))
+        .draw()
+}
 
 /// Colour of run `i` of `n` (sorted by slope): blue (gentle) → red (steep).
 pub(crate) fn slope_color(i: usize, n: usize) -> RGBColor {

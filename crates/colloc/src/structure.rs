@@ -309,21 +309,28 @@ mod tests {
     }
 
     /// An MPC prebuilds one gait period of structures; ticking through two periods at the closed
-    /// loop's 50 Hz builds none.
+    /// loop's 50 Hz builds none (trot and crawl).
     #[test]
     fn mpc_ticks_build_no_structures() {
         use hrom::layout::standing_state;
         let pr = hrom::Params::husky();
-        let model = hrom::Model::new(pr, 0.5).unwrap();
-        let mut mpc = crate::Mpc::new(model, MpcSettings::default()).unwrap();
-        let pre = mpc.structures_built();
-        assert!(pre >= 2);
-        let x = standing_state(&nalgebra::Vector3::new(0.0, 0.0, pr.nominal_leg_length), pr.nominal_height());
-        let p = mpc.problem_mut();
-        for i in 0..50 {
-            p.set_horizon(0.02 * i as f64, &x).unwrap();
-            assert!(!p.last_structure_built, "tick {i} built a structure");
+        for gait in [crate::GaitSchedule::trot(), crate::GaitSchedule::crawl()] {
+            let model = hrom::Model::new(pr, 0.5).unwrap();
+            let mut s = MpcSettings::default();
+            s.problem.gait = gait;
+            let mut mpc = crate::Mpc::new(model, s).unwrap();
+            let pre = mpc.structures_built();
+            assert!(pre >= 2);
+            let x =
+                standing_state(&nalgebra::Vector3::new(0.0, 0.0, pr.nominal_leg_length), pr.nominal_height());
+            let p = mpc.problem_mut();
+            let ticks = (2.0 * gait.period / 0.02) as usize;
+            for i in 0..ticks {
+                p.set_horizon(0.02 * i as f64, &x).unwrap();
+                assert!(!p.last_structure_built, "tick {i} built a structure");
+            }
+            assert_eq!(p.structures_built, pre);
+            println!("period {} s: {pre} structures", gait.period);
         }
-        assert_eq!(p.structures_built, pre);
     }
 }

@@ -5,7 +5,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use wairlog::LEG_NAMES;
 
-use super::{grid, leg_color, note_missing, range, stride, DrawResult, Figure, Run, Skip, FONT};
+use super::{
+    axes, grid, leg_color, legend, note_missing, range, stride, DrawResult, Figure, Run, Skip, FONT,
+};
 
 /// Smallest normal force counted as a loaded stance contact (N), DESIGN §7.
 pub(crate) const MIN_NORMAL_N: f64 = 0.5;
@@ -95,13 +97,7 @@ impl Figure for GrfCone {
                 .build_cartesian_2d(0.0..fn_max, 0.0..ft_max * 1.05)?;
             // The cone line ends inside the view (plotters clamps points outside it).
             let fn_end = fn_max.min(ft_max * 1.05 / p.mu);
-            chart
-                .configure_mesh()
-                .x_desc("normal force f_n (N)")
-                .y_desc("tangential ‖f_t‖ (N)")
-                .label_style((FONT, 14))
-                .axis_desc_style((FONT, 15))
-                .draw()?;
+            axes(&mut chart, "normal force f_n (N)", "tangential ‖f_t‖ (N)", 14)?;
             for (i, pts) in p.points.iter().enumerate() {
                 let c = leg_color(i);
                 chart
@@ -114,13 +110,7 @@ impl Figure for GrfCone {
                 .draw_series(LineSeries::new([(0.0, 0.0), (fn_end, mu * fn_end)], BLACK.stroke_width(2)))?
                 .label("cone ‖f_t‖ = μ f_n")
                 .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 14))
-                .draw()?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)?;
         }
         Ok(())
     }
@@ -220,13 +210,7 @@ impl Figure for SwingPaths {
                 .x_label_area_size(40)
                 .y_label_area_size(55)
                 .build_cartesian_2d(xr.clone(), zr.clone())?;
-            chart
-                .configure_mesh()
-                .x_desc("x along slope from lift-off (m)")
-                .y_desc("z normal to slope (m)")
-                .label_style((FONT, 14))
-                .axis_desc_style((FONT, 15))
-                .draw()?;
+            axes(&mut chart, "x along slope from lift-off (m)", "z normal to slope (m)", 14)?;
             chart
                 .draw_series(LineSeries::new(
                     [(xr.start, 0.0), (xr.end, 0.0)],
@@ -248,13 +232,7 @@ impl Figure for SwingPaths {
                     }
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 13))
-                .draw()?;
+            legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         }
         Ok(())
     }

@@ -4,7 +4,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{fmt_num, note_missing, range, slope_color, stride, DrawResult, Figure, Run, Skip, FONT};
+use super::{
+    axes, fmt_num, legend, note_missing, range, slope_color, stride, DrawResult, Figure, Run, Skip, FONT,
+};
 
 /// Most points per drawn line.
 const MAX_POINTS: usize = 2500;
@@ -124,13 +126,7 @@ impl Figure for Joints {
                     .x_label_area_size(35)
                     .y_label_area_size(55)
                     .build_cartesian_2d(tr.clone(), yr)?;
-                chart
-                    .configure_mesh()
-                    .x_desc("time (s)")
-                    .y_desc(unit)
-                    .label_style((FONT, 13))
-                    .axis_desc_style((FONT, 14))
-                    .draw()?;
+                axes(&mut chart, "time (s)", unit, 13)?;
                 for line in lines {
                     let c = line.color;
                     chart
@@ -139,13 +135,7 @@ impl Figure for Joints {
                         .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
                 }
                 if j == 0 && l == 0 {
-                    chart
-                        .configure_series_labels()
-                        .position(SeriesLabelPosition::UpperRight)
-                        .background_style(WHITE.mix(0.85))
-                        .border_style(BLACK)
-                        .label_font((FONT, 13))
-                        .draw()?;
+                    legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
                 }
             }
         }
@@ -204,13 +194,7 @@ impl Figure for Thrust {
             .x_label_area_size(40)
             .y_label_area_size(55)
             .build_cartesian_2d(tr, 0.0..ymax)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("‖u_T‖ (N)")
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 15))
-            .draw()?;
+        axes(&mut chart, "time (s)", "‖u_T‖ (N)", 14)?;
         for line in &self.lines {
             let c = line.color;
             chart
@@ -219,13 +203,7 @@ impl Figure for Thrust {
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
         }
         if !self.lines.is_empty() {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 13))
-                .draw()?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         }
         let xr = range(self.share.iter().map(|p| p.0).chain([0.0]));
         // Room for the last point's label.
@@ -237,13 +215,7 @@ impl Figure for Thrust {
             .x_label_area_size(40)
             .y_label_area_size(55)
             .build_cartesian_2d(xr, 0.0..smax)?;
-        chart
-            .configure_mesh()
-            .x_desc("slope θ (deg)")
-            .y_desc("thrust share (%)")
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 15))
-            .draw()?;
+        axes(&mut chart, "slope θ (deg)", "thrust share (%)", 14)?;
         let mut pts = self.share.clone();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart.draw_series(LineSeries::new(pts.iter().copied(), BLACK.stroke_width(2)))?;
