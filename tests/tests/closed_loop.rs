@@ -90,9 +90,21 @@ fn thrusters_off_crawl_climbs_20_degrees() {
     assert!(gentle.max_slip_m <= 0.01, "slipped {} m", gentle.max_slip_m);
 }
 
+/// Thrusters off below atan(μ), trot-type gait: the walking trot (duty 0.625, a pair always
+/// down) climbs 20°.
+#[test]
+fn thrusters_off_walking_trot_climbs_20_degrees() {
+    let gentle = thrust_off(20.0, wair::GaitKind::WalkingTrot);
+    assert!(!gentle.fell, "20° walking trot without thrust fell: {}", gentle.fall_reason);
+    assert!(gentle.climbed_m >= 0.5, "20° walking trot without thrust climbed {} m", gentle.climbed_m);
+    assert!(gentle.max_slip_m <= 0.01, "slipped {} m", gentle.max_slip_m);
+}
+
 /// Thrusters off below atan(μ) with the default trot: the target is a successful climb.
-/// Measured: it does not hold — the thrust-less trot is not balanced even on flat ground (falls
-/// after 3.7 s at 0°, 0.67 s at 20°); see the README. Kept as a visible known failure.
+/// Measured: it does not hold — the thrust-less duty-0.5 trot falls even on flat ground (after
+/// 3.7 s at 0°, 0.67 s at 20°): at every pair switch there is a knot where no foot may carry
+/// force, which thrust bridges and nothing else does (see the walking trot and the README).
+/// Kept as a visible known failure.
 #[test]
 #[ignore = "known failure: the thrust-less trot falls on every slope, 0 deg included (README, Results)"]
 fn thrusters_off_gentle_slope_climbs() {

@@ -15,7 +15,7 @@ pub struct ScenarioFlags {
     /// Scenario TOML (every field optional; see `wair-cli config --print-default`).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Gait: trot or crawl.
+    /// Gait: trot, walking_trot (duty 0.625, walks without thrust) or crawl.
     #[arg(long)]
     gait: Option<String>,
     /// Distance to climb along the slope (m).
@@ -63,8 +63,13 @@ impl ScenarioFlags {
         if let Some(g) = &self.gait {
             s.gait = match g.as_str() {
                 "trot" => GaitKind::Trot,
+                "walking_trot" | "walking-trot" => GaitKind::WalkingTrot,
                 "crawl" => GaitKind::Crawl,
-                other => return Err(InputError(format!("--gait {other:?}: expected trot or crawl")).into()),
+                other => {
+                    return Err(
+                        InputError(format!("--gait {other:?}: expected trot, walking_trot or crawl")).into()
+                    )
+                }
             };
         }
         let set = |dst: &mut f64, v: Option<f64>| {

@@ -38,6 +38,15 @@ impl GaitSchedule {
         Self { period: 0.5, duty: [0.5; N_LEGS], phase_offset: [0.0, 0.5, 0.5, 0.0], swing_apex: 0.06 }
     }
 
+    /// Walking trot: the trot's pairs and period with duty 0.625, so that both pairs stand for
+    /// one eighth of the period at each switch. With GRF linear between knots and contact
+    /// switches on knots, the plain trot (duty 0.5) has an instant with no foot carrying force at
+    /// every switch — thrust bridges it; without thrust the body drops and the trot falls. The
+    /// four-foot overlap removes that instant (needs 8k intervals per period).
+    pub fn walking_trot() -> Self {
+        Self { duty: [0.625; N_LEGS], ..Self::trot() }
+    }
+
     /// Crawl (one leg in swing at a time): period 1.0 s, duty 0.75, swing order HR, FR, HL, FL.
     pub fn crawl() -> Self {
         Self { period: 1.0, duty: [0.75; N_LEGS], phase_offset: [0.5, 0.0, 0.25, 0.75], swing_apex: 0.06 }

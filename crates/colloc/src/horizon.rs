@@ -230,3 +230,37 @@ impl Problem {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::problem::Problem;
+    use crate::{GaitSchedule, MpcSettings};
+    use hrom::N_LEGS;
+
+    /// Fewest feet allowed to carry force at any interior knot over one gait period of MPC
+    /// horizons.
+    fn min_support(gait: GaitSchedule) -> usize {
+        let mut s = MpcSettings::default();
+        s.problem.gait = gait;
+        let model = hrom::Model::new(hrom::Params::husky(), 0.3).unwrap();
+        let mut p = Problem::new(model, s.problem, s.scp).unwrap();
+        let mut least = N_LEGS;
+        for i in 0..64 {
+            p.set_force_flags(i as f64 * gait.period / 64.0);
+            for k in 1..p.n - 1 {
+                least = least.min(p.force_ok[k].iter().filter(|&&b| b).count());
+            }
+        }
+        least
+    }
+
+    /// The cause of the thrust-less trot's falls, and its cure: with GRF linear between knots,
+    /// the duty-0.5 trot has knots where no foot may carry force (the pair switch); the walking
+    /// trot always has a pair down.
+    #[test]
+    fn walking_trot_has_no_unsupported_knot() {
+        assert_eq!(min_support(GaitSchedule::trot()), 0);
+        assert_eq!(min_support(GaitSchedule::walking_trot()), 2);
+        assert_eq!(min_support(GaitSchedule::crawl()), 2);
+    }
+}

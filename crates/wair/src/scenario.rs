@@ -14,11 +14,14 @@ use std::path::PathBuf;
 
 /// Gait of the scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum GaitKind {
     /// Trot: period 0.5 s, duty 0.5, pairs {FR, HL}, {FL, HR} (DESIGN §3).
     #[default]
     Trot,
+    /// Walking trot: the trot with duty 0.625 (both pairs down for 1/8 of the period at each
+    /// switch); the trot-type gait that walks without thrust.
+    WalkingTrot,
     /// Crawl: one leg in swing at a time, period 1.0 s, duty 0.75.
     Crawl,
 }
@@ -28,6 +31,7 @@ impl GaitKind {
     pub fn schedule(self) -> GaitSchedule {
         match self {
             GaitKind::Trot => GaitSchedule::trot(),
+            GaitKind::WalkingTrot => GaitSchedule::walking_trot(),
             GaitKind::Crawl => GaitSchedule::crawl(),
         }
     }
@@ -36,6 +40,7 @@ impl GaitKind {
     pub fn name(self) -> &'static str {
         match self {
             GaitKind::Trot => "trot",
+            GaitKind::WalkingTrot => "walking_trot",
             GaitKind::Crawl => "crawl",
         }
     }
