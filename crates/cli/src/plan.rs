@@ -77,6 +77,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
         "status": r.status.as_str(),
         "scp_iterations": r.scp_iterations,
         "max_defect": r.max_defect,
+        "max_defect_full": r.max_defect_full,
+        "max_virtual_control": r.max_virtual_control,
         "max_cone_use": r.max_cone_use,
         "mean_thrust_n": r.mean_thrust_n,
         "peak_thrust_n": r.peak_thrust_n,
@@ -94,7 +96,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
         );
         println!("  status              {}", r.status.as_str());
         println!("  SCP iterations      {}", r.scp_iterations);
-        println!("  max defect          {:.2e}", r.max_defect);
+        println!(
+            "  max defect          {:.2e} (33 vector entries + rotation on the tangent of SO(3))",
+            r.max_defect
+        );
+        println!(
+            "  max defect, 42 ent. {:.2e} (the paper's vec(R) form, incl. drift normal to SO(3))",
+            r.max_defect_full
+        );
         println!("  max virtual control {:.2e}", r.max_virtual_control);
         println!("  max cone use        {:.4}", r.max_cone_use);
         println!("  thrust mean / peak  {:.2} / {:.2} N", r.mean_thrust_n, r.peak_thrust_n);

@@ -1,0 +1,39 @@
+//! `wair-cli plan --json`: one JSON line with the keys the issue names, from a real solve;
+//! bad input exits 2 naming the flag.
+use std::process::Command;
+
+#[test]
+fn plan_json_has_the_keys_and_converges_on_flat_ground() {
+    let out = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+        .args(["plan", "--slope", "0", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.lines().count(), 1, "{text}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for key in [
+        "status",
+        "scp_iterations",
+        "max_defect",
+        "max_cone_use",
+        "mean_thrust_n",
+        "peak_thrust_n",
+        "solve_ms",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {text}");
+    }
+    assert_eq!(v["status"], "converged");
+    assert!(v["max_defect"].as_f64().unwrap() <= 1e-6);
+    assert!(v["max_cone_use"].as_f64().unwrap() <= 1.0 + 1e-6);
+    // the paper-form defect is reported next to it, with its rotation drift (README, Collocation)
+    let full = v["max_defect_full"].as_f64().unwrap();
+    assert!(full >= v["max_defect"].as_f64().unwrap() && full < 1e-3, "{full}");
+}
+
+#[test]
+fn plan_rejects_zero_knots() {
+    let out = Command::new(env!("CARGO_BIN_EXE_wair-cli")).args(["plan", "--knots", "0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--knots"));
+}
