@@ -26,7 +26,7 @@ use crate::error::CollocError;
 use crate::masks::{foot_masks, input_active, FootMasks, IntervalMasks};
 use crate::qp::{Pattern, QpData, QpOptions, QpResult};
 use crate::settings::{ProblemSettings, ScpSettings};
-use crate::structure::{Slots, Structure, STRUCTURE_CACHE};
+use crate::structure::{cache_capacity, Slots, Structure};
 use crate::transcription::{
     right_tangent, tangent_error, IntervalLin, KnotData, KnotLin, NT, T_P, T_QD, T_TH, T_V, T_W,
 };
@@ -241,7 +241,8 @@ impl Problem {
             feet_masks,
             slots: Slots::default(),
             active_key: vec![],
-            cache: Vec::with_capacity(STRUCTURE_CACHE + 1),
+            // + 1: the outgoing active structure is pushed before an eviction check can run
+            cache: Vec::with_capacity(cache_capacity(ps.intervals_per_period) + 1),
             uses: 0,
             structures_built: 0,
             last_structure_built: false,
@@ -395,6 +396,7 @@ impl Problem {
 
     /// Linearises about the iterate and writes A, b, q (trust radius `r`).
     pub fn linearise(&mut self, r: f64) {
+        debug_assert!(!self.active_key.is_empty(), "linearise before set_horizon: no QP structure");
         let n = self.n;
         let rows = self.rows();
         for k in 0..n {

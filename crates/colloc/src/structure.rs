@@ -12,8 +12,8 @@
 //! flag patterns (8 for the default trot MPC), so the [`crate::Mpc`] builds them all at
 //! construction ([`Problem::prebuild_structures`]) and swaps between them by gait phase with no
 //! allocation and no symbolic factorisation in a tick; a pattern outside that set (an unusual
-//! start time) is built on first use and kept, the least recently used of at most
-//! [`STRUCTURE_CACHE`] being dropped.
+//! start time) is built on first use and kept; beyond [`cache_capacity`] inactive structures the
+//! least recently used is dropped.
 #![allow(non_snake_case)]
 
 use crate::masks::{interval_masks, IntervalMasks};
@@ -24,8 +24,16 @@ use clarabel::solver::SupportedConeT;
 use hrom::layout::{U_G, U_T};
 use hrom::N_LEGS;
 
-/// Most QP structures kept per problem (each holds a Clarabel workspace of a few MB).
-pub(crate) const STRUCTURE_CACHE: usize = 24;
+/// Inactive QP structures kept at least (each holds a Clarabel workspace, ≈ 1 MB for the MPC).
+const STRUCTURE_CACHE_MIN: usize = 24;
+
+/// Inactive structures kept for a problem with `intervals_per_period` knot intervals per gait
+/// period: a horizon's contact pattern depends on its start knot modulo the period, so a periodic
+/// schedule visits up to that many (plus off-grid start times); a cache smaller than the cycle
+/// would miss on every tick under least-recently-used eviction.
+pub(crate) fn cache_capacity(intervals_per_period: usize) -> usize {
+    STRUCTURE_CACHE_MIN.max(2 * intervals_per_period + 2)
+}
 
 /// First slot of each block of A entries in the active pattern.
 #[derive(Debug, Default)]
@@ -59,7 +67,7 @@ impl Problem {
         let mut s = match hit {
             Some(i) => self.cache.remove(i),
             None => {
-                if self.cache.len() >= STRUCTURE_CACHE {
+                if self.cache.len() >= cache_capacity(self.ps.intervals_per_period) {
                     let lru = (0..self.cache.len()).min_by_key(|&i| self.cache[i].used).unwrap_or(0);
                     self.cache.remove(lru);
                 }
@@ -106,7 +114,7 @@ impl Problem {
                 // workspaces on a first solve
                 let _ = self.qp.solve();
             }
-            if self.cache.len() + 1 >= STRUCTURE_CACHE {
+            if self.cache.len() >= cache_capacity(self.ps.intervals_per_period) {
                 break;
             }
         }
@@ -306,6 +314,28 @@ mod tests {
         p.set_force_flags(0.0);
         assert!(!p.select_structure());
         assert_eq!(p.structures_built, 2);
+    }
+
+    /// A horizon with 32 intervals per period visits 32 contact patterns: all are kept, so the
+    /// second period builds none (a cache smaller than the cycle would miss on every tick).
+    #[test]
+    fn long_pattern_cycles_fit_the_cache() {
+        let mut s = MpcSettings::default();
+        s.problem.intervals_per_period = 32;
+        s.problem.knots = 33;
+        let model = hrom::Model::new(hrom::Params::husky(), 0.5).unwrap();
+        let mut p = Problem::new(model, s.problem, s.scp).unwrap();
+        let h = p.ps.h();
+        for i in 0..32 {
+            p.set_force_flags(i as f64 * h);
+            p.select_structure();
+        }
+        let built = p.structures_built;
+        for i in 32..96 {
+            p.set_force_flags(i as f64 * h);
+            assert!(!p.select_structure(), "tick {i} built a structure");
+        }
+        assert_eq!(p.structures_built, built);
     }
 
     /// An MPC prebuilds one gait period of structures; ticking through two periods at the closed

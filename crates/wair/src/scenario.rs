@@ -21,6 +21,7 @@ pub enum GaitKind {
     Trot,
     /// Walking trot: the trot with duty 0.625 (both pairs down for 1/8 of the period at each
     /// switch); the trot-type gait that walks without thrust.
+    #[serde(alias = "walking-trot")]
     WalkingTrot,
     /// Crawl: one leg in swing at a time, period 1.0 s, duty 0.75.
     Crawl,
@@ -289,8 +290,10 @@ impl Scenario {
             return conflict("mpc.problem.reference.speed", "speed_mps");
         }
         // the schedule comes from `gait`; only the swing apex is free
-        let (g, dg) = (self.mpc.problem.gait, m.problem.gait);
-        if g.period != dg.period || g.duty != dg.duty || g.phase_offset != dg.phase_offset {
+        let g = self.mpc.problem.gait;
+        let same =
+            |o: GaitSchedule| g.period == o.period && g.duty == o.duty && g.phase_offset == o.phase_offset;
+        if !same(m.problem.gait) && !same(self.gait.schedule()) {
             return conflict("mpc.problem.gait (period, duty, phase_offset)", "gait");
         }
         let plant = self.plant_config();
@@ -329,6 +332,10 @@ mod tests {
         let s = Scenario::from_toml("[mpc.problem.gait]\nperiod = 0.3\n").unwrap();
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("mpc.problem.gait"), "{e}");
+        // spelling out the selected gait's own schedule is no conflict
+        let s = Scenario::from_toml("gait = \"crawl\"\n[mpc.problem.gait]\nperiod = 1.0\nduty = [0.75, 0.75, 0.75, 0.75]\nphase_offset = [0.5, 0.0, 0.25, 0.75]\n").unwrap();
+        s.validate().unwrap();
+        assert_eq!(Scenario::from_toml("gait = \"walking-trot\"\n").unwrap().gait, GaitKind::WalkingTrot);
     }
 
     #[test]
