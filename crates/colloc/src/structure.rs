@@ -24,7 +24,8 @@ use clarabel::solver::SupportedConeT;
 use hrom::layout::{U_G, U_T};
 use hrom::N_LEGS;
 
-/// Inactive QP structures kept at least (each holds a Clarabel workspace, ≈ 1 MB for the MPC).
+/// Inactive QP structures kept at least (each holds a Clarabel workspace; for the default MPC a
+/// KKT of ≈ 12k and an LDL factor of ≈ 21k nonzeros).
 const STRUCTURE_CACHE_MIN: usize = 24;
 
 /// Inactive structures kept for a problem with `intervals_per_period` knot intervals per gait
