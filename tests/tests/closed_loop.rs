@@ -81,23 +81,27 @@ fn thrusters_off_steep_slope_fails() {
     assert!(steep.fell || steep.max_slip_m > 0.01, "50° without thrust neither fell nor slipped");
 }
 
+/// Thrusters off at `slope_deg` with `gait`: climbs the scenario's 0.5 m without a fall, slip
+/// ≤ 1 cm per stance.
+fn assert_climbs_without_thrust(slope_deg: f64, gait: wair::GaitKind) {
+    let s = thrust_off(slope_deg, gait);
+    let what = format!("{slope_deg}° {} without thrust", gait.name());
+    assert!(!s.fell, "{what} fell: {}", s.fall_reason);
+    assert!(s.climbed_m >= 0.5, "{what} climbed {} m", s.climbed_m);
+    assert!(s.max_slip_m <= 0.01, "{what} slipped {} m", s.max_slip_m);
+}
+
 /// Thrusters off below atan(μ), with three feet on the ground: the crawl climbs 20°.
 #[test]
 fn thrusters_off_crawl_climbs_20_degrees() {
-    let gentle = thrust_off(20.0, wair::GaitKind::Crawl);
-    assert!(!gentle.fell, "20° crawl without thrust fell: {}", gentle.fall_reason);
-    assert!(gentle.climbed_m >= 0.5, "20° crawl without thrust climbed {} m", gentle.climbed_m);
-    assert!(gentle.max_slip_m <= 0.01, "slipped {} m", gentle.max_slip_m);
+    assert_climbs_without_thrust(20.0, wair::GaitKind::Crawl);
 }
 
 /// Thrusters off below atan(μ), trot-type gait: the walking trot (duty 0.625, a pair always
 /// down) climbs 20°.
 #[test]
 fn thrusters_off_walking_trot_climbs_20_degrees() {
-    let gentle = thrust_off(20.0, wair::GaitKind::WalkingTrot);
-    assert!(!gentle.fell, "20° walking trot without thrust fell: {}", gentle.fall_reason);
-    assert!(gentle.climbed_m >= 0.5, "20° walking trot without thrust climbed {} m", gentle.climbed_m);
-    assert!(gentle.max_slip_m <= 0.01, "slipped {} m", gentle.max_slip_m);
+    assert_climbs_without_thrust(20.0, wair::GaitKind::WalkingTrot);
 }
 
 /// Thrusters off below atan(μ) with the default trot: the target is a successful climb.
@@ -108,10 +112,7 @@ fn thrusters_off_walking_trot_climbs_20_degrees() {
 #[test]
 #[ignore = "known failure: the thrust-less trot falls on every slope, 0 deg included (README, Results)"]
 fn thrusters_off_gentle_slope_climbs() {
-    let gentle = thrust_off(20.0, wair::GaitKind::Trot);
-    assert!(!gentle.fell, "20° without thrust fell: {}", gentle.fall_reason);
-    assert!(gentle.climbed_m >= 0.5, "20° without thrust climbed {} m", gentle.climbed_m);
-    assert!(gentle.max_slip_m <= 0.01);
+    assert_climbs_without_thrust(20.0, wair::GaitKind::Trot);
 }
 
 /// Same scenario and seed → bit-identical measured results (wall-clock fields excluded).
