@@ -61,16 +61,7 @@ impl ScenarioFlags {
             None => Scenario::default(),
         };
         if let Some(g) = &self.gait {
-            s.gait = match g.as_str() {
-                "trot" => GaitKind::Trot,
-                "walking_trot" | "walking-trot" => GaitKind::WalkingTrot,
-                "crawl" => GaitKind::Crawl,
-                other => {
-                    return Err(
-                        InputError(format!("--gait {other:?}: expected trot, walking_trot or crawl")).into()
-                    )
-                }
-            };
+            s.gait = GaitKind::from_name(g).map_err(|e| InputError(format!("--gait {e}")))?;
         }
         let set = |dst: &mut f64, v: Option<f64>| {
             if let Some(v) = v {

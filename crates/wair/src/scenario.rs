@@ -37,6 +37,19 @@ impl GaitKind {
         }
     }
 
+    /// Every gait, in the order the CLI lists them.
+    pub const ALL: [GaitKind; 3] = [GaitKind::Trot, GaitKind::WalkingTrot, GaitKind::Crawl];
+
+    /// The gait called `name` as in the config ([`Self::name`]; `-` accepted for `_`), or an
+    /// error listing the names.
+    pub fn from_name(name: &str) -> Result<Self, String> {
+        let key = name.replace('-', "_");
+        Self::ALL.into_iter().find(|g| g.name() == key).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|g| g.name()).collect();
+            format!("{name:?}: expected one of {}", names.join(", "))
+        })
+    }
+
     /// Name as in the config.
     pub fn name(self) -> &'static str {
         match self {
@@ -336,6 +349,14 @@ mod tests {
         let s = Scenario::from_toml("gait = \"crawl\"\n[mpc.problem.gait]\nperiod = 1.0\nduty = [0.75, 0.75, 0.75, 0.75]\nphase_offset = [0.5, 0.0, 0.25, 0.75]\n").unwrap();
         s.validate().unwrap();
         assert_eq!(Scenario::from_toml("gait = \"walking-trot\"\n").unwrap().gait, GaitKind::WalkingTrot);
+        // the CLI's names are the config's
+        for g in GaitKind::ALL {
+            assert_eq!(GaitKind::from_name(g.name()), Ok(g));
+            let toml = format!("gait = \"{}\"\n", g.name());
+            assert_eq!(Scenario::from_toml(&toml).unwrap().gait, g);
+        }
+        assert_eq!(GaitKind::from_name("walking-trot"), Ok(GaitKind::WalkingTrot));
+        assert!(GaitKind::from_name("gallop").unwrap_err().contains("walking_trot"));
     }
 
     #[test]
