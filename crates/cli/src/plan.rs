@@ -2,7 +2,7 @@
 use crate::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
-use colloc::{Planner, ProblemSettings, ScpSettings};
+use colloc::{Formulation, Planner, ProblemSettings, ScpSettings};
 use hrom::{layout, Model, Params};
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -25,6 +25,10 @@ pub struct PlanArgs {
     /// Planning friction coefficient μ_plan.
     #[arg(long, default_value_t = 0.7)]
     mu: f64,
+    /// Transcription: `full` (the paper's, HROM with legs) or `torso` (legs condensed out by
+    /// inverse kinematics; the MPC's default).
+    #[arg(long, default_value = "full", value_parser = ["full", "torso"])]
+    formulation: String,
     /// Write the plan (knot times, states, inputs, contact schedule) as JSON to this file.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -47,6 +51,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         knots: a.knots * a.cycles + 1,
         intervals_per_period: a.knots,
         mu: a.mu,
+        formulation: if a.formulation == "torso" { Formulation::Torso } else { Formulation::Full },
         ..Default::default()
     };
     if a.no_thrust {

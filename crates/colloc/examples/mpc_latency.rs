@@ -6,7 +6,7 @@
 //!
 //! Environment overrides for experiments: `MPC_KNOTS`, `MPC_ITERS` (SCP iterations per tick),
 //! `MPC_QPTOL` (Clarabel tolerance of warm ticks; the cold start keeps `cold_start_qp_tol`),
-//! `MPC_DT` (tick period in s, default the knot step h; 0.02 is the closed loop's 50 Hz);
+//! `MPC_FORM` (`full` | `torso`, the transcription), `MPC_DT` (tick period in s, default the knot step h; 0.02 is the closed loop's 50 Hz);
 //! `MPC_TRACE=1` prints every tick (status, defects per interval, time).
 //! The first (cold-start) tick is included in the statistics.
 
@@ -31,6 +31,13 @@ fn main() {
     }
     if std::env::var_os("MPC_NOREF").is_some() {
         settings.scp.qp_refinement = false;
+    }
+    if let Ok(v) = std::env::var("MPC_FORM") {
+        settings.problem.formulation = match v.as_str() {
+            "full" => colloc::Formulation::Full,
+            "torso" => colloc::Formulation::Torso,
+            _ => panic!("MPC_FORM must be full or torso"),
+        };
     }
     if let Ok(v) = std::env::var("MPC_KNOTS") {
         settings.problem.knots = v.parse().expect("MPC_KNOTS");

@@ -21,7 +21,8 @@ impl Problem {
         let g = self.ps.gait;
         self.x0 = *x0;
         self.set_force_flags(t0);
-        self.last_structure_built = self.select_structure();
+        self.last_structure_built =
+            if self.torso.is_some() { self.torso_select_structure() } else { self.select_structure() };
         let stance_int = |leg: usize, k: usize, t: &[f64]| g.in_stance(leg, 0.5 * (t[k] + t[k + 1]));
         let p = self.model.params;
         let p0 = layout::position(x0);
@@ -74,6 +75,10 @@ impl Problem {
             layout::set_position(&mut xr, &Vector3::new(p0.x + v * (self.t[k] - t0), p0.y, rf.height));
             layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, 0.0));
             self.xref[k] = xr;
+        }
+        if self.torso.is_some() {
+            self.torso_set_horizon();
+            return Ok(());
         }
         // P diagonal
         for k in 0..n {

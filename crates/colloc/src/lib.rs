@@ -30,6 +30,17 @@
 //! a foot carries force only at knots with stance on both sides, so knots fall on contact
 //! switches and the piecewise-linear force never reaches an airborne foot.
 //!
+//! ## Two transcriptions ([`Formulation`])
+//! * `Full` (the paper's, the [`Planner`]'s default): HROM's whole state, legs included — 36
+//!   tangent state entries and 27 inputs per knot, joint boxes, foot equalities.
+//! * `Torso` (the [`Mpc`]'s default, [`torso`] and `condensed`): the massless legs are condensed
+//!   out — their coordinates follow from the torso pose and the foot targets by inverse
+//!   kinematics, which the full transcription's foot equalities impose anyway — leaving 12
+//!   tangent entries and 15 inputs per knot, the leg length kept as a reach cone. One QP
+//!   structure serves every contact pattern. Same plans up to the joint boxes (tests/torso.rs:
+//!   mean thrust 0.63 / 12.27 / 42.9 N against the full plan's 0.96 / 12.75 / 43.1 N at
+//!   0 / 45 / 90°), 13× fewer factorisation flops.
+//!
 //! ## The closed loop
 //! [`Mpc::tick`]`(t, &x_est)` re-plans (warm start from the shifted previous plan, bounded SCP
 //! iterations, the first interval shortened to the knot grid when `t` is off-grid) and
@@ -43,6 +54,7 @@
 //! an [`ScpStatus`].
 #![allow(clippy::needless_range_loop)]
 
+pub(crate) mod condensed;
 pub mod error;
 pub mod gait;
 pub(crate) mod horizon;
@@ -55,6 +67,7 @@ pub(crate) mod qp;
 pub(crate) mod scp;
 pub mod settings;
 pub(crate) mod structure;
+pub mod torso;
 pub mod transcription;
 
 pub use error::CollocError;
@@ -63,4 +76,4 @@ pub use mpc::Mpc;
 pub use plan::{Plan, PlanReport, PlanSample, ScpStatus};
 pub use planner::Planner;
 pub use problem::Merit;
-pub use settings::{MpcSettings, ProblemSettings, Reference, ScpSettings, Weights};
+pub use settings::{Formulation, MpcSettings, ProblemSettings, Reference, ScpSettings, Weights};

@@ -115,6 +115,50 @@ pub(crate) fn interval_masks(
     }
 }
 
+/// Structural pattern of the torso transcription's defect blocks ([`crate::torso`]): every foot
+/// with force and thrust on, so that one pattern serves every contact pattern (inactive inputs
+/// keep their columns with zero values). The position and velocity rows are sparse (forces act
+/// in S, so `ṗ_b`, `p̈_b` do not depend on the attitude or the moment arms).
+pub(crate) fn torso_interval_masks(model: &Model) -> IntervalMasks {
+    use crate::torso::{
+        mid_contacts, torso_input, torso_state, TKnot, TorsoInterval, TorsoKnot, TorsoModel, TT, TU,
+    };
+    let tm = TorsoModel::new(model);
+    let mut g = Generic(2468);
+    let mut mx0 = [[false; TT]; TT];
+    let mut mx1 = [[false; TT]; TT];
+    let mut mu0 = [[false; TU]; TT];
+    let mut mu1 = [[false; TU]; TT];
+    let (mut k0, mut k1, mut il) = (TorsoKnot::zeros(), TorsoKnot::zeros(), TorsoInterval::zeros());
+    for _ in 0..3 {
+        let (x0, u0) = g.knot(&[true; N_LEGS], true);
+        let (x1, u1) = g.knot(&[true; N_LEGS], true);
+        let (x0, u0, x1, u1) = (torso_state(&x0), torso_input(&u0), torso_state(&x1), torso_input(&u1));
+        let c0: [Vector3<f64>; N_LEGS] = core::array::from_fn(|_| Vector3::new(g.next(), g.next(), g.next()));
+        let c1: [Vector3<f64>; N_LEGS] = core::array::from_fn(|_| Vector3::new(g.next(), g.next(), g.next()));
+        k0.eval(&tm, &x0, &u0, &c0);
+        k1.eval(&tm, &x1, &u1, &c1);
+        let cm = mid_contacts(&c0, &c1);
+        il.eval(&tm, TKnot { x: &x0, u: &u0, lin: &k0 }, TKnot { x: &x1, u: &u1, lin: &k1 }, &cm, 0.05);
+        for i in 0..TT {
+            for j in 0..TT {
+                mx0[i][j] |= il.Gx0[(i, j)] != 0.0;
+                mx1[i][j] |= il.Gx1[(i, j)] != 0.0;
+            }
+            for j in 0..TU {
+                mu0[i][j] |= il.Gu0[(i, j)] != 0.0;
+                mu1[i][j] |= il.Gu1[(i, j)] != 0.0;
+            }
+        }
+    }
+    IntervalMasks {
+        x0: list(TT, TT, |i, j| mx0[i][j]),
+        u0: list(TT, TU, |i, j| mu0[i][j]),
+        x1: list(TT, TT, |i, j| mx1[i][j]),
+        u1: list(TT, TU, |i, j| mu1[i][j]),
+    }
+}
+
 /// Structural pattern of each foot's tangent position Jacobian (independent of the schedule).
 pub(crate) fn foot_masks(model: &Model) -> FootMasks {
     let mut g = Generic(54321);
@@ -136,6 +180,19 @@ pub(crate) fn foot_masks(model: &Model) -> FootMasks {
         }
     }
     core::array::from_fn(|leg| list(3, NT, |i, j| mf[leg][i][j]))
+}
+
+/// Writes the entries of `m` listed in `mask` into `a` from slot `*s` on, advancing `*s`.
+pub(crate) fn write_masked<const R: usize, const C: usize>(
+    mask: &[(usize, usize)],
+    m: &SMatrix<f64, R, C>,
+    a: &mut [f64],
+    s: &mut usize,
+) {
+    for &(i, j) in mask {
+        a[*s] = m[(i, j)];
+        *s += 1;
+    }
 }
 
 /// Row-major list of the `true` entries of an `r × c` mask.

@@ -22,10 +22,11 @@
 //! the same way.
 #![allow(non_snake_case)]
 
+use crate::condensed::{torso_nc, TorsoWs};
 use crate::error::CollocError;
-use crate::masks::{foot_masks, input_active, FootMasks, IntervalMasks};
+use crate::masks::{foot_masks, input_active, write_masked, FootMasks, IntervalMasks};
 use crate::qp::{Pattern, QpData, QpOptions, QpResult};
-use crate::settings::{ProblemSettings, ScpSettings};
+use crate::settings::{Formulation, ProblemSettings, ScpSettings};
 use crate::structure::{cache_capacity, Slots, Structure};
 use crate::transcription::{
     right_tangent, tangent_error, IntervalLin, KnotData, KnotLin, NT, T_P, T_QD, T_TH, T_V, T_W,
@@ -58,6 +59,12 @@ pub struct Merit {
 }
 
 impl Merit {
+    /// Adds the terminal body-velocity error `e` (m/s) to the violation and its max.
+    pub(crate) fn add_terminal(&mut self, e: &Vector3<f64>) {
+        self.max_terminal_error = e.amax();
+        self.violation += e.abs().sum();
+    }
+
     /// Penalised cost `J = cost + λ · violation`.
     pub fn penalised(&self, lambda: f64) -> f64 {
         self.cost + lambda * self.violation
@@ -115,6 +122,8 @@ pub(crate) struct Problem {
     pub(crate) cand_d: Vec<[f64; NT]>,
     pub(crate) cand_e: Vec<[Vector3<f64>; N_LEGS]>,
     pub(crate) cand_term: Vector3<f64>,
+    /// Buffers of the torso-only transcription ([`Formulation::Torso`]); `None` for the full one.
+    pub(crate) torso: Option<Box<TorsoWs>>,
 }
 
 #[derive(Clone, Copy)]
@@ -181,7 +190,10 @@ impl Problem {
         ps.validate()?;
         scp.validate()?;
         let n = ps.knots;
-        let nc = (NT + 12) * (n - 1) + 3;
+        let torso = ps.formulation == Formulation::Torso;
+        let nc = if torso { torso_nc(n) } else { (NT + 12) * (n - 1) + 3 };
+        // buffers of the full transcription only (empty for the torso one)
+        let nf = if torso { 0 } else { n };
         let feet_masks = foot_masks(&model);
         let lim = model.params.limits;
         // Trust-region scales σ per tangent state / input entry.
@@ -224,10 +236,10 @@ impl Problem {
             u: vec![Input::zeros(); n],
             xc: vec![State::zeros(); n],
             uc: vec![Input::zeros(); n],
-            knots: vec![KnotLin::zeros(); n],
-            ints: vec![IntervalLin::zeros(); n - 1],
-            fk: vec![State::zeros(); n],
-            jf: vec![SMatrix::zeros(); n * N_LEGS],
+            knots: vec![KnotLin::zeros(); nf],
+            ints: vec![IntervalLin::zeros(); nf.saturating_sub(1)],
+            fk: vec![State::zeros(); nf],
+            jf: vec![SMatrix::zeros(); nf * N_LEGS],
             jfull: Jac3x::zeros(),
             qp: QpData::new(
                 1,
@@ -253,10 +265,15 @@ impl Problem {
             tr_vars: vec![],
             nu_max: 0.0,
             nu_sol: vec![0.0; nc],
-            cand_d: vec![[0.0; NT]; n - 1],
-            cand_e: vec![[Vector3::zeros(); N_LEGS]; n],
+            cand_d: vec![[0.0; NT]; nf.saturating_sub(1)],
+            cand_e: vec![[Vector3::zeros(); N_LEGS]; nf],
             cand_term: Vector3::zeros(),
+            torso: torso.then(|| Box::new(TorsoWs::new(&model, n, &sigma))),
         };
+        p.set_weights();
+        if torso {
+            return Ok(p);
+        }
         // trust-region variables: states k ≥ 1, all inputs
         for k in 1..n {
             for i in 0..NT {
@@ -289,7 +306,6 @@ impl Problem {
                 p.box_rows.push(BoxRow { kind: BoxKind::Input(k, U_G + 3 * leg + 2, ps.grf_max), sign: 1.0 });
             }
         }
-        p.set_weights();
         Ok(p)
     }
 
@@ -330,6 +346,9 @@ impl Problem {
 
     /// Nonlinear merit of (xs, us).
     pub fn merit(&mut self, cand: bool) -> Merit {
+        if self.torso.is_some() {
+            return self.torso_merit(cand);
+        }
         let (xs, us) = if cand { (&self.xc, &self.uc) } else { (&self.x, &self.u) };
         let n = self.n;
         for k in 0..n {
@@ -376,8 +395,7 @@ impl Problem {
             if cand {
                 self.cand_term = e;
             }
-            m.max_terminal_error = e.amax();
-            m.violation += e.abs().sum();
+            m.add_terminal(&e);
         }
         let mut e = [0.0; NT];
         for k in 0..n {
@@ -396,6 +414,9 @@ impl Problem {
 
     /// Linearises about the iterate and writes A, b, q (trust radius `r`).
     pub fn linearise(&mut self, r: f64) {
+        if self.torso.is_some() {
+            return self.torso_linearise(r);
+        }
         debug_assert!(!self.active_key.is_empty(), "linearise before set_horizon: no QP structure");
         let n = self.n;
         let rows = self.rows();
@@ -412,29 +433,16 @@ impl Problem {
             );
         }
         let p = self.model.params;
-        let thrust_on = self.thrust_enabled();
         // ---- A values: defects
         for k in 0..n - 1 {
             let il = &self.ints[k];
             let mk = &self.int_masks[k];
             let mut s = self.slots.def[k];
             let a = &mut self.qp.a_slot;
-            for &(i, j) in &mk.x0 {
-                a[s] = il.Gx0[(i, j)];
-                s += 1;
-            }
-            for &(i, j) in &mk.u0 {
-                a[s] = il.Gu0[(i, j)];
-                s += 1;
-            }
-            for &(i, j) in &mk.x1 {
-                a[s] = il.Gx1[(i, j)];
-                s += 1;
-            }
-            for &(i, j) in &mk.u1 {
-                a[s] = il.Gu1[(i, j)];
-                s += 1;
-            }
+            write_masked(&mk.x0, &il.Gx0, a, &mut s);
+            write_masked(&mk.u0, &il.Gu0, a, &mut s);
+            write_masked(&mk.x1, &il.Gx1, a, &mut s);
+            write_masked(&mk.u1, &il.Gu1, a, &mut s);
             for _ in 0..NT {
                 a[s] = 1.0;
                 s += 1;
@@ -514,22 +522,8 @@ impl Problem {
             // sign·δ ≤ sign·(bound − cur)
             self.qp.b[rows.boxes + a] = br.sign * (bound - cur) / box_scale(br);
         }
-        // ---- friction cones
-        for k in 0..n {
-            for leg in 0..N_LEGS {
-                let f = layout::grf(&self.u[k], leg);
-                let row = rows.fric + 12 * k + 3 * leg;
-                self.qp.b[row] = self.ps.mu * f.z / F_SCALE;
-                self.qp.b[row + 1] = f.x / F_SCALE;
-                self.qp.b[row + 2] = f.y / F_SCALE;
-            }
-            let th = layout::thrust(&self.u[k]);
-            let row = rows.thrust + 4 * k;
-            self.qp.b[row] = if thrust_on { self.ps.thrust_max } else { 1.0 } / F_SCALE;
-            for i in 0..3 {
-                self.qp.b[row + 1 + i] = th[i] / F_SCALE;
-            }
-        }
+        // ---- friction and thrust cones
+        self.write_cone_rhs(rows.fric, rows.thrust);
         // ---- linear cost
         let lam = self.ps.weights.virtual_control;
         for k in 0..n {
@@ -547,9 +541,34 @@ impl Problem {
         }
     }
 
+    /// Right-hand sides of the friction cones (3 rows per knot and foot from row `fric`, scaled
+    /// by [`F_SCALE`]) and thrust cones (4 rows per knot from row `thrust`) at the iterate; with
+    /// thrust disabled its cone radius is a placeholder (the columns are out of the dynamics).
+    pub(crate) fn write_cone_rhs(&mut self, fric: usize, thrust: usize) {
+        let thrust_on = self.thrust_enabled();
+        for k in 0..self.n {
+            for leg in 0..N_LEGS {
+                let f = layout::grf(&self.u[k], leg);
+                let row = fric + 3 * (N_LEGS * k + leg);
+                self.qp.b[row] = self.ps.mu * f.z / F_SCALE;
+                self.qp.b[row + 1] = f.x / F_SCALE;
+                self.qp.b[row + 2] = f.y / F_SCALE;
+            }
+            let th = layout::thrust(&self.u[k]);
+            let row = thrust + 4 * k;
+            self.qp.b[row] = if thrust_on { self.ps.thrust_max } else { 1.0 } / F_SCALE;
+            for i in 0..3 {
+                self.qp.b[row + 1 + i] = th[i] / F_SCALE;
+            }
+        }
+    }
+
     /// Solves the QP, writes the candidate into (xc, uc) and returns the predicted merit
     /// (linearised cost + λ‖ν‖₁) and the scaled step size.
     pub fn solve_qp(&mut self) -> (QpResult, f64, f64) {
+        if self.torso.is_some() {
+            return self.torso_solve_qp();
+        }
         let res = self.qp.solve();
         let n = self.n;
         let sol = self.qp.x();
@@ -592,15 +611,8 @@ impl Problem {
             }
             pred += self.w[k] * c;
         }
-        let mut numax: f64 = 0.0;
-        let mut l1 = 0.0;
-        for j in 0..self.nc {
-            let v = sol[NZ * n + j] - sol[NZ * n + self.nc + j];
-            self.nu_sol[j] = v;
-            numax = numax.max(v.abs());
-            l1 += v.abs();
-        }
-        self.nu_max = numax;
+        let l1;
+        (self.nu_max, l1) = read_virtual_control(&sol[NZ * n..], &mut self.nu_sol);
         pred += self.ps.weights.virtual_control * l1;
         (res, pred, step)
     }
@@ -610,6 +622,9 @@ impl Problem {
     /// so that the next QP solve returns a step that lands on the nonlinear constraints to
     /// higher order. Needs `merit(true)` of the candidate and the last `solve_qp`.
     pub fn apply_second_order_correction(&mut self) {
+        if self.torso.is_some() {
+            return self.torso_second_order_correction();
+        }
         let n = self.n;
         let rows = self.rows();
         for k in 0..n - 1 {
@@ -635,11 +650,31 @@ impl Problem {
         }
     }
 
+    /// Makes the iterate consistent with the formulation before a run (torso: legs slaved).
+    pub fn prepare(&mut self) {
+        if self.torso.is_some() {
+            self.torso_prepare();
+        }
+    }
+
     /// Accepts the candidate as the new iterate.
     pub fn accept(&mut self) {
         std::mem::swap(&mut self.x, &mut self.xc);
         std::mem::swap(&mut self.u, &mut self.uc);
     }
+}
+
+/// Virtual control `ν = ν⁺ − ν⁻` from the QP solution's tail `[ν⁺ (nc), ν⁻ (nc)]` into `nu`
+/// (length nc); returns `(max |ν|, ‖ν‖₁)`.
+pub(crate) fn read_virtual_control(tail: &[f64], nu: &mut [f64]) -> (f64, f64) {
+    let nc = nu.len();
+    let (mut max, mut l1): (f64, f64) = (0.0, 0.0);
+    for (j, v) in nu.iter_mut().enumerate() {
+        *v = tail[j] - tail[nc + j];
+        max = max.max(v.abs());
+        l1 += v.abs();
+    }
+    (max, l1)
 }
 
 /// Row scale of a box row (its bound's magnitude, at least 0.1).

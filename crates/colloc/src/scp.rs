@@ -15,6 +15,7 @@ use hrom::layout;
 pub(crate) fn run(p: &mut Problem, max_iter: usize, radius: &mut f64) -> PlanReport {
     let sc = p.scp;
     let lam = p.ps.weights.virtual_control;
+    p.prepare();
     let mut m = p.merit(false);
     let mut j = m.penalised(lam);
     let mut rep = PlanReport {

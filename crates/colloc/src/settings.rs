@@ -72,6 +72,20 @@ impl Default for Reference {
     }
 }
 
+/// Which transcription a [`ProblemSettings`] builds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Formulation {
+    /// The paper's: HROM's full state (legs included, 36 tangent entries + 27 inputs per knot),
+    /// joint boxes, foot equalities.
+    #[default]
+    Full,
+    /// Torso only (12 tangent entries + 15 inputs per knot): the massless legs are condensed out
+    /// by inverse kinematics to the foot targets, which the full transcription holds by equality
+    /// anyway; the leg length is kept as a reach cone. See [`crate::torso`].
+    Torso,
+}
+
 /// The horizon and constraint data of one transcription.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -98,6 +112,8 @@ pub struct ProblemSettings {
     pub reference: Reference,
     /// Cost weights.
     pub weights: Weights,
+    /// Transcription: `"full"` (default, the paper's) or `"torso"` (legs condensed out).
+    pub formulation: Formulation,
 }
 
 impl Default for ProblemSettings {
@@ -112,6 +128,7 @@ impl Default for ProblemSettings {
             gait: GaitSchedule::trot(),
             reference: Reference::default(),
             weights: Weights::default(),
+            formulation: Formulation::Full,
         }
     }
 }
@@ -260,7 +277,8 @@ impl ScpSettings {
 #[serde(default, deny_unknown_fields)]
 pub struct MpcSettings {
     /// Horizon shape and constraints. Default: 9 knots, 8 intervals per period (h = 62.5 ms),
-    /// i.e. one trot period.
+    /// i.e. one trot period, and the torso-only transcription ([`Formulation::Torso`]: the same
+    /// plans as the full one up to the joint boxes, at a third of the tick time — README).
     pub problem: ProblemSettings,
     /// SCP settings per tick; `max_iterations` is the per-tick cap and `qp_tol` the Clarabel
     /// tolerance of warm ticks. Default 1 iteration, no second-order correction, Clarabel
@@ -280,7 +298,12 @@ pub struct MpcSettings {
 impl Default for MpcSettings {
     fn default() -> Self {
         Self {
-            problem: ProblemSettings { knots: 9, intervals_per_period: 8, ..ProblemSettings::default() },
+            problem: ProblemSettings {
+                knots: 9,
+                intervals_per_period: 8,
+                formulation: Formulation::Torso,
+                ..ProblemSettings::default()
+            },
             scp: ScpSettings {
                 max_iterations: 1,
                 qp_max_iter: 30,

@@ -106,6 +106,14 @@ impl Problem {
     /// a periodic schedule find theirs ready. Leaves the force flags of the last sample; the
     /// next `set_horizon` sets them again.
     pub(crate) fn prebuild_structures(&mut self, span: f64) {
+        if self.torso.is_some() {
+            // one structure for every contact pattern
+            self.set_force_flags(0.0);
+            if self.torso_select_structure() {
+                let _ = self.qp.solve();
+            }
+            return;
+        }
         let h = self.ps.h();
         let samples = (span / h * 16.0).ceil() as usize;
         for i in 0..samples {
@@ -262,16 +270,23 @@ impl Problem {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::settings::MpcSettings;
     use clarabel::algebra::CscMatrix;
     use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
+    /// The MPC defaults with the full transcription (the one with per-pattern structures).
+    pub(crate) fn full_mpc() -> MpcSettings {
+        let mut s = MpcSettings::default();
+        s.problem.formulation = crate::Formulation::Full;
+        s
+    }
+
     /// `(nnz(L), Σ_j nnz(L_j)²)` of QDLDL's AMD-ordered factor of the KKT pattern
     /// `[I Aᵀ; A −I]` of the active structure (the flop count of the numeric factorisation up to
     /// a constant; Clarabel factors this pattern once per interior-point iteration).
-    fn factor_cost(p: &Problem) -> (usize, usize) {
+    pub(crate) fn factor_cost(p: &Problem) -> (usize, usize) {
         let (n, m) = (p.qp.n, p.qp.m);
         let (colptr, rowval) = p.qp.pattern();
         let (mut ii, mut jj) = (vec![], vec![]);
@@ -300,7 +315,7 @@ mod tests {
     /// the all-feet pattern (the model-wide pattern used before).
     #[test]
     fn contact_aware_pattern_factors_cheaper() {
-        let s = MpcSettings::default();
+        let s = full_mpc();
         let model = hrom::Model::new(hrom::Params::husky(), 0.7).unwrap();
         let mut p = Problem::new(model, s.problem, s.scp).unwrap();
         p.set_force_flags(0.0);
@@ -321,7 +336,7 @@ mod tests {
     /// second period builds none (a cache smaller than the cycle would miss on every tick).
     #[test]
     fn long_pattern_cycles_fit_the_cache() {
-        let mut s = MpcSettings::default();
+        let mut s = full_mpc();
         s.problem.intervals_per_period = 32;
         s.problem.knots = 33;
         let model = hrom::Model::new(hrom::Params::husky(), 0.5).unwrap();
@@ -347,7 +362,7 @@ mod tests {
         let pr = hrom::Params::husky();
         for gait in [crate::GaitSchedule::trot(), crate::GaitSchedule::crawl()] {
             let model = hrom::Model::new(pr, 0.5).unwrap();
-            let mut s = MpcSettings::default();
+            let mut s = full_mpc();
             s.problem.gait = gait;
             let mut mpc = crate::Mpc::new(model, s).unwrap();
             let pre = mpc.structures_built();

@@ -1,7 +1,7 @@
 //! Heap allocations per MPC tick after construction and warm-up, counted by a global allocator.
 #![allow(unsafe_code)]
 
-use colloc::{Mpc, MpcSettings, PlanSample};
+use colloc::{Formulation, Mpc, MpcSettings, PlanSample};
 use hrom::layout::standing_state;
 use hrom::{Model, Params};
 use nalgebra::Vector3;
@@ -36,11 +36,20 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Both transcriptions; one test so that the counter sees one MPC at a time.
 #[test]
 fn mpc_tick_allocations() {
+    for formulation in [Formulation::Torso, Formulation::Full] {
+        println!("{formulation:?}:");
+        count_tick_allocations(formulation);
+    }
+}
+
+fn count_tick_allocations(formulation: Formulation) {
     let p = Params::husky();
     let model = Model::new(p, 45f64.to_radians()).unwrap();
-    let settings = MpcSettings::default();
+    let mut settings = MpcSettings::default();
+    settings.problem.formulation = formulation;
     let dt = settings.problem.h();
     let period = settings.problem.gait.period;
     let mut mpc = Mpc::new(model, settings).unwrap();
@@ -64,8 +73,8 @@ fn mpc_tick_allocations() {
         x = s.x;
     }
     ON.store(false, Ordering::SeqCst);
-    let n = COUNT.load(Ordering::SeqCst);
-    let b = BYTES.load(Ordering::SeqCst);
+    let n = COUNT.swap(0, Ordering::SeqCst);
+    let b = BYTES.swap(0, Ordering::SeqCst);
     println!(
         "heap allocations per MPC tick after warm-up: {:.1} ({:.0} bytes), {} Clarabel solves per tick",
         n as f64 / ticks as f64,
