@@ -6,10 +6,14 @@
 //! * zero cone: initial torso state (12), linearised torso defects (12 per interval, with virtual
 //!   control), terminal body velocity (3, coefficients zero when off);
 //! * nonnegative cone: ν⁺, ν⁻ ≥ 0; trust-region box `±δ_i/(r σ_i) ≤ 1`; normal-force bound;
-//! * second-order cones: friction per foot and knot, thrust per knot, and the leg *reach cone*
-//!   `‖p_hip,i(δp, δθ) − c_i‖ ≤ r_max` per foot and knot k ≥ 1 (hip position linearised in
-//!   `δp`, `δθ`; affine, so the cone is convex), active for feet on a stance point and never
-//!   tighter than the iterate (so `δ = 0` stays feasible).
+//!   optional joint-torque bounds `±(T_i Rᵀ u_g,i)_j ≤ τ_max` ([`crate::torso::knee_torque_map`]
+//!   at the iterate's leg posture); the leg *reach row* per foot and knot k ≥ 1: the leg length
+//!   `‖p_hip,i − c_i‖ ≤ r_max` linearised at the iterate, `n̂ᵀ (p̄_hip,i − c_i + δp − R̄ [b_i]× δθ)
+//!   ≤ ρ` with `n̂` the iterate's hip-to-foot direction (exact to first order; as a second-order
+//!   cone it measured 15 % slower per tick), active for feet on a stance point, `ρ = max(r_max − 2 mm,
+//!   current length − 2 cm)`, so that a guess beyond reach is pulled back without making the QP
+//!   infeasible;
+//! * second-order cones: friction per foot and knot, thrust per knot.
 //!
 //! One QP structure for every contact pattern: a foot without force keeps its GRF columns with
 //! zero coefficients, and its GRF goes to zero by the cost and is cleaned to exactly zero — the
@@ -22,8 +26,8 @@ use crate::masks::{torso_interval_masks, write_masked, IntervalMasks};
 use crate::problem::{read_virtual_control, Merit, Problem, F_SCALE};
 use crate::qp::{Pattern, QpData, QpOptions};
 use crate::torso::{
-    interval_defect, mid_contacts, torso_input, torso_state, TInput, TKnot, TState, TorsoInterval, TorsoKnot,
-    TorsoModel, TT, TU, T_OFF, U_OFF,
+    interval_defect, knee_torque_map, mid_contacts, torso_input, torso_state, TInput, TKnot, TState,
+    TorsoInterval, TorsoKnot, TorsoModel, TT, TU, T_OFF, U_OFF,
 };
 use crate::transcription::{retract, tangent_error, NT};
 use clarabel::solver::SupportedConeT;
@@ -37,8 +41,17 @@ use nalgebra::Vector3;
 pub(crate) const TZ: usize = TT + TU;
 /// Tangent offset of δṗ_b within the torso tangent.
 const TV: usize = 9;
-/// Reach-cone radius of a foot that is not on a stance point (m): inactive.
+/// Margin of the linearised reach row below the leg-length limit (m): the half-space lets the
+/// length grow at second order in a tangential step; the margin absorbs that creep before the
+/// inverse kinematics would clamp the leg.
+const REACH_MARGIN: f64 = 2e-3;
+/// Per-iteration pull of a leg already beyond its reach back towards the bound (m): the row is
+/// never tighter than the iterate's length minus this, so the QP stays feasible from a bad guess.
+const REACH_PULL: f64 = 0.02;
+/// Reach bound of a foot that is not on a stance point (m): inactive.
 const REACH_OFF: f64 = 10.0;
+/// Right-hand side of a joint-torque row of a foot without force: inactive.
+const TORQUE_OFF: f64 = 1e3;
 
 /// Buffers of the torso transcription.
 pub(crate) struct TorsoWs {
@@ -50,7 +63,7 @@ pub(crate) struct TorsoWs {
     ft: Vec<TState>,
     /// Trust-region scale per torso tangent entry and input.
     sigma: [f64; TZ],
-    /// Whether each foot is on a stance point at each knot (reach cone active).
+    /// Whether each foot is on a stance point at each knot (reach row active).
     on_point: Vec<[bool; N_LEGS]>,
     cand_d: Vec<[f64; TT]>,
     /// Structural pattern of the defect blocks (one for every contact pattern).
@@ -59,6 +72,7 @@ pub(crate) struct TorsoWs {
     slot_term: usize,
     slot_tr: usize,
     slot_reach: usize,
+    slot_tq: usize,
     built: bool,
 }
 
@@ -69,6 +83,7 @@ struct Rows {
     nu: usize,
     tr: usize,
     fz: usize,
+    tq: usize,
     fric: usize,
     thrust: usize,
     reach: usize,
@@ -101,6 +116,7 @@ impl TorsoWs {
             slot_term: 0,
             slot_tr: 0,
             slot_reach: 0,
+            slot_tq: 0,
             built: false,
         }
     }
@@ -166,11 +182,21 @@ impl Problem {
         let nu = term + 3;
         let tr = nu + 2 * self.nc;
         let fz = tr + 2 * (TT * (n - 1) + TU * n);
-        let fric = fz + N_LEGS * n;
+        let tq = fz + N_LEGS * n;
+        let reach = tq + self.torque_rows();
+        let fric = reach + N_LEGS * (n - 1);
         let thrust = fric + 3 * N_LEGS * n;
-        let reach = thrust + 4 * n;
-        let m = reach + 4 * N_LEGS * (n - 1);
-        Rows { init, def, term, nu, tr, fz, fric, thrust, reach, m }
+        let m = thrust + 4 * n;
+        Rows { init, def, term, nu, tr, fz, tq, fric, thrust, reach, m }
+    }
+
+    /// Joint-torque rows (± per joint, foot and knot), none when `joint_torque_max` is 0.
+    fn torque_rows(&self) -> usize {
+        if self.ps.joint_torque_max > 0.0 {
+            2 * 3 * N_LEGS * self.n
+        } else {
+            0
+        }
     }
 
     fn tvar_u(&self, k: usize) -> usize {
@@ -261,16 +287,26 @@ impl Problem {
                 fixed.push((pat.push(r.thrust + 4 * k + 1 + i, self.tvar_u(k) + 12 + i), -1.0 / f));
             }
         }
-        // reach: s_1..3 = (p̄_hip − c) + δp − R̄ [b]× δθ, i.e. A = [+R̄[b]× on δθ, −I on δp]
+        // joint torques: ±(T Rᵀ δf)_j / τ_max ≤ (τ_max ∓ τ̄_j) / τ_max
+        let slot_tq = pat.len();
+        if self.torque_rows() > 0 {
+            for k in 0..n {
+                for leg in 0..N_LEGS {
+                    let c = self.tvar_u(k) + 3 * leg;
+                    for row in 0..6 {
+                        for i in 0..3 {
+                            pat.push(r.tq + 6 * (N_LEGS * k + leg) + row, c + i);
+                        }
+                    }
+                }
+            }
+        }
+        // reach: n̂ᵀ (p̄_hip − c + δp − R̄ [b]× δθ) ≤ ρ (n̂ the iterate's hip-to-foot direction)
         let slot_reach = pat.len();
         for k in 1..n {
             for leg in 0..N_LEGS {
-                let row = r.reach + 4 * (N_LEGS * (k - 1) + leg);
-                for i in 0..3 {
-                    for j in 0..3 {
-                        pat.push(row + 1 + i, var_x(k) + j);
-                    }
-                    fixed.push((pat.push(row + 1 + i, var_x(k) + 3 + i), -1.0));
+                for j in 0..6 {
+                    pat.push(r.reach + N_LEGS * (k - 1) + leg, var_x(k) + j);
                 }
             }
         }
@@ -279,7 +315,6 @@ impl Problem {
             vec![SupportedConeT::ZeroConeT(r.nu), SupportedConeT::NonnegativeConeT(r.fric - r.nu)];
         cones.extend((0..N_LEGS * n).map(|_| SupportedConeT::SecondOrderConeT(3)));
         cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(4)));
-        cones.extend((0..N_LEGS * (n - 1)).map(|_| SupportedConeT::SecondOrderConeT(4)));
         let opts = QpOptions {
             max_iter: self.scp.qp_max_iter,
             tol: self.scp.qp_tol,
@@ -300,12 +335,13 @@ impl Problem {
         ws.slot_term = slot_term;
         ws.slot_tr = slot_tr;
         ws.slot_reach = slot_reach;
+        ws.slot_tq = slot_tq;
         ws.built = true;
         self.structures_built += 1;
         true
     }
 
-    /// Schedule-dependent data of the torso QP: cost diagonal and reach-cone activity.
+    /// Schedule-dependent data of the torso QP: cost diagonal and reach-row activity.
     pub(crate) fn torso_set_horizon(&mut self) {
         let n = self.n;
         for k in 0..n {
@@ -480,28 +516,53 @@ impl Problem {
                 self.qp.b[rows.fz + N_LEGS * k + leg] = (self.ps.grf_max - fz) / grf_scale;
             }
         }
+        let tau_max = self.ps.joint_torque_max;
+        if tau_max > 0.0 {
+            let p = &self.model.params;
+            for k in 0..n {
+                let rt = layout::rotation(&self.x[k]).transpose();
+                for leg in 0..N_LEGS {
+                    let map = knee_torque_map(p, &layout::leg_q(&self.x[k], leg)) * rt;
+                    let tau = map * layout::grf(&self.u[k], leg);
+                    let base = 6 * (N_LEGS * k + leg);
+                    for j in 0..3 {
+                        for (side, sign) in [(0, 1.0), (1, -1.0)] {
+                            let row = base + 2 * j + side;
+                            for i in 0..3 {
+                                a[ws.slot_tq + 3 * row + i] = sign * map[(j, i)] / tau_max;
+                            }
+                            self.qp.b[rows.tq + row] = if self.force_ok[k][leg] {
+                                (tau_max - sign * tau[j]) / tau_max
+                            } else {
+                                TORQUE_OFF
+                            };
+                        }
+                    }
+                }
+            }
+        }
         self.torso = Some(ws);
         self.write_cone_rhs(rows.fric, rows.thrust);
         let ws = self.torso.as_deref().expect("torso formulation");
         let a = &mut self.qp.a_slot;
-        // ---- reach cones
+        // ---- reach: nonneg row b − A z ≥ 0 with A = n̂ᵀ [−R̄[b]×, I], b = ρ − ‖gap‖
         let p = &self.model.params;
-        let r_max = p.limits.r[1];
+        let r_max = p.limits.r[1] - REACH_MARGIN;
         for k in 1..n {
             let rot = layout::rotation(&self.x[k]);
             let pos = layout::position(&self.x[k]);
             for leg in 0..N_LEGS {
-                let row = rows.reach + 4 * (N_LEGS * (k - 1) + leg);
-                let hip = pos + rot * p.hip_offset[leg];
-                let gap = hip - self.target[k][leg];
-                self.qp.b[row] = if ws.on_point[k][leg] { r_max.max(gap.norm()) } else { REACH_OFF };
-                let m = rot * skew(&p.hip_offset[leg]);
-                let s0 = ws.slot_reach + 12 * (N_LEGS * (k - 1) + leg);
-                for i in 0..3 {
-                    self.qp.b[row + 1 + i] = gap[i];
-                    for j in 0..3 {
-                        a[s0 + 4 * i + j] = m[(i, j)];
-                    }
+                let row = rows.reach + N_LEGS * (k - 1) + leg;
+                let gap = pos + rot * p.hip_offset[leg] - self.target[k][leg];
+                let len = gap.norm().max(1e-9);
+                let nh = gap / len;
+                let rho = if ws.on_point[k][leg] { r_max.max(len - REACH_PULL) } else { REACH_OFF };
+                self.qp.b[row] = rho - len;
+                let th = -(nh.transpose() * rot * skew(&p.hip_offset[leg]));
+                let s0 = ws.slot_reach + 6 * (N_LEGS * (k - 1) + leg);
+                for j in 0..3 {
+                    a[s0 + j] = th[j];
+                    a[s0 + 3 + j] = nh[j];
                 }
             }
         }

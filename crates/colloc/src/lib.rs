@@ -36,7 +36,7 @@
 //! * `Torso` (the [`Mpc`]'s default, [`torso`] and `condensed`): the massless legs are condensed
 //!   out — their coordinates follow from the torso pose and the foot targets by inverse
 //!   kinematics, which the full transcription's foot equalities impose anyway — leaving 12
-//!   tangent entries and 15 inputs per knot, the leg length kept as a reach cone. One QP
+//!   tangent entries and 15 inputs per knot, the leg length kept as a linearised reach bound. One QP
 //!   structure serves every contact pattern. Same plans up to the joint boxes (tests/torso.rs:
 //!   mean thrust 0.63 / 12.27 / 42.9 N against the full plan's 0.96 / 12.75 / 43.1 N at
 //!   0 / 45 / 90°), 13× fewer factorisation flops.

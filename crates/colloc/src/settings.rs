@@ -82,7 +82,7 @@ pub enum Formulation {
     Full,
     /// Torso only (12 tangent entries + 15 inputs per knot): the massless legs are condensed out
     /// by inverse kinematics to the foot targets, which the full transcription holds by equality
-    /// anyway; the leg length is kept as a reach cone. See [`crate::torso`].
+    /// anyway; the leg length is kept as a linearised reach bound. See [`crate::torso`].
     Torso,
 }
 
@@ -114,6 +114,10 @@ pub struct ProblemSettings {
     pub weights: Weights,
     /// Transcription: `"full"` (default, the paper's) or `"torso"` (legs condensed out).
     pub formulation: Formulation,
+    /// Bound on the plant's joint torques that the stance forces need, `|J_pᵀ Rᵀ u_g,i| ≤ τ_max`
+    /// per joint (N·m, linearised about the iterate's leg posture; see
+    /// [`crate::torso::knee_torque_map`]). Torso transcription only; 0 (default) leaves it out.
+    pub joint_torque_max: f64,
 }
 
 impl Default for ProblemSettings {
@@ -129,6 +133,7 @@ impl Default for ProblemSettings {
             reference: Reference::default(),
             weights: Weights::default(),
             formulation: Formulation::Full,
+            joint_torque_max: 0.0,
         }
     }
 }
@@ -152,6 +157,13 @@ impl ProblemSettings {
         check_range("mu", self.mu, self.mu > 0.0, "> 0")?;
         check_range("thrust_max", self.thrust_max, self.thrust_max >= 0.0, ">= 0 N")?;
         check_range("grf_max", self.grf_max, self.grf_max > 0.0, "> 0 N")?;
+        check_range(
+            "joint_torque_max",
+            self.joint_torque_max,
+            self.joint_torque_max >= 0.0
+                && (self.joint_torque_max == 0.0 || self.formulation == Formulation::Torso),
+            ">= 0 N·m, and 0 unless formulation = \"torso\"",
+        )?;
         check_range("reference.height", self.reference.height, self.reference.height > 0.0, "> 0 m")?;
         check_range(
             "reference.speed",

@@ -63,3 +63,104 @@ fn torso_no_thrust_boundary() {
     assert_eq!(above.report.status, ScpStatus::Infeasible, "{:?}", above.report);
     assert!(above.report.max_virtual_control > 1e-6, "{:?}", above.report);
 }
+
+fn torso_settings() -> ProblemSettings {
+    ProblemSettings { formulation: Formulation::Torso, ..ProblemSettings::default() }
+}
+
+fn plan_with(deg: f64, ps: ProblemSettings) -> Plan {
+    let p = Params::husky();
+    let m = Model::new(p, deg.to_radians()).unwrap();
+    let mut pl = Planner::new(m, ps, ScpSettings::default()).unwrap();
+    let x0 = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
+    pl.plan(0.0, &x0).unwrap()
+}
+
+/// Largest stance leg length over knots k ≥ 1 (m).
+fn max_stance_length(plan: &Plan) -> f64 {
+    let mut m: f64 = 0.0;
+    for k in 1..plan.knots() {
+        for leg in 0..4 {
+            if plan.force_ok[k][leg] {
+                m = m.max(layout::leg_q(&plan.x[k], leg).z);
+            }
+        }
+    }
+    m
+}
+
+/// A body reference the legs cannot reach (COM 0.42 m above the slope): the reach rows hold every
+/// stance leg at its bound (2 mm inside the 0.38 m limit) with the force-carrying feet exactly on their touchdown points
+/// and the dynamics satisfied. (Some swing targets are then out of reach too: the IK clamps those
+/// legs, the plan reports their foot error and the status `infeasible`.)
+#[test]
+fn reach_bound_holds_the_stance_legs() {
+    let p = Params::husky();
+    let r_max = p.limits.r[1];
+    let mut ps = torso_settings();
+    ps.reference.height = 0.42;
+    let plan = plan_with(20.0, ps);
+    let r = &plan.report;
+    println!("reach: {r:?}, max stance leg {:.4} m", max_stance_length(&plan));
+    assert!(matches!(r.status, ScpStatus::Converged | ScpStatus::Infeasible), "{r:?}");
+    assert!(r.max_defect <= 1e-6 && r.max_virtual_control <= 1e-8, "{r:?}");
+    for k in 1..plan.knots() {
+        for leg in 0..4 {
+            if plan.force_ok[k][leg] {
+                let e =
+                    (plan.foot_target[k][leg] - hrom::kinematics::foot_position(&p, &plan.x[k], leg)).amax();
+                assert!(e <= 1e-9, "knot {k} leg {leg}: stance foot {e} m off its point");
+            }
+        }
+    }
+    let longest = max_stance_length(&plan);
+    assert!(longest <= r_max + 1e-6, "stance leg {longest} m beyond {r_max} m");
+    // the row sits 2 mm inside the limit (margin for its second-order creep) and binds there
+    assert!(longest >= r_max - 2.5e-3, "the bound should bind: longest stance leg {longest} m");
+}
+
+/// Largest |joint torque| the plan's stance forces need from the plant's knee legs (N·m).
+fn max_stance_torque(plan: &Plan) -> f64 {
+    let p = Params::husky();
+    let mut m: f64 = 0.0;
+    for k in 0..plan.knots() {
+        let rt = layout::rotation(&plan.x[k]).transpose();
+        for leg in 0..4 {
+            if plan.force_ok[k][leg] {
+                let map = colloc::torso::knee_torque_map(&p, &layout::leg_q(&plan.x[k], leg));
+                m = m.max((map * rt * layout::grf(&plan.u[k], leg)).amax());
+            }
+        }
+    }
+    m
+}
+
+/// With `joint_torque_max` the stance forces need at most that torque at every knot (the unbounded
+/// plan needs more, so the bound binds).
+#[test]
+fn joint_torque_bound_holds_at_stance_knots() {
+    let free = plan_with(45.0, torso_settings());
+    let bound = 4.0;
+    let plan = plan_with(45.0, ProblemSettings { joint_torque_max: bound, ..torso_settings() });
+    let (tf, tb) = (max_stance_torque(&free), max_stance_torque(&plan));
+    println!(
+        "stance torque: free {tf:.2} N·m, bounded {tb:.3} N·m; mean thrust {:.2} → {:.2} N",
+        free.report.mean_thrust_n, plan.report.mean_thrust_n
+    );
+    assert_eq!(plan.report.status, ScpStatus::Converged, "{:?}", plan.report);
+    assert!(tf > bound + 0.5, "unbounded plan needs only {tf} N·m");
+    // linearised about the iterate's leg posture: the converged plan meets it to 1e-5 N·m
+    assert!(tb <= bound + 1e-4, "{tb} N·m > {bound}");
+}
+
+/// The torque rows exist only in the torso transcription: asking the full one for them is an
+/// error naming the field, not a silently ignored setting.
+#[test]
+fn joint_torque_bound_needs_the_torso_transcription() {
+    let m = Model::new(Params::husky(), 0.5).unwrap();
+    let ps = ProblemSettings { joint_torque_max: 8.0, ..ProblemSettings::default() };
+    match Planner::new(m, ps, ScpSettings::default()) {
+        Err(colloc::CollocError::OutOfRange { field, .. }) => assert_eq!(field, "joint_torque_max"),
+        other => panic!("expected an error naming joint_torque_max, got {:?}", other.map(|_| ())),
+    }
+}
