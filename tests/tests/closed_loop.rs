@@ -74,11 +74,19 @@ fn thrust_off(slope_deg: f64, gait: wair::GaitKind) -> Summary {
     s
 }
 
-/// Thrusters off beyond atan(μ) = 45°: the run fails detectably (a fall or more than 1 cm slip).
+/// Thrusters off beyond atan(μ) = 45°: the run fails detectably (a fall or more than 1 cm slip),
+/// for every gait — and ends in a summary, not an error (the crawl's plan once asked for a leg
+/// beyond the thigh + shin reach there and aborted the run).
 #[test]
 fn thrusters_off_steep_slope_fails() {
-    let steep = thrust_off(50.0, wair::GaitKind::Trot);
-    assert!(steep.fell || steep.max_slip_m > 0.01, "50° without thrust neither fell nor slipped");
+    for gait in wair::GaitKind::ALL {
+        let steep = thrust_off(50.0, gait);
+        assert!(
+            steep.fell || steep.max_slip_m > 0.01,
+            "50° {} without thrust neither fell nor slipped",
+            gait.name()
+        );
+    }
 }
 
 /// Thrusters off at `slope_deg` with `gait`: climbs the scenario's 0.5 m without a fall, slip

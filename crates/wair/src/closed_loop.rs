@@ -218,6 +218,7 @@ fn simulate(
                 }
             }
             active.sample(t, &mut sample);
+            clamp_to_joint_box(&mut sample.x, &params.limits);
             let mut reference = PlanReference::from_hrom(&sample.x, &sample.u, sample.stance);
             if !sc.thrust {
                 reference.thrust = nalgebra::Vector3::zeros();
@@ -334,4 +335,20 @@ fn simulate(
         mpc_status_counts: stats.statuses,
     };
     Ok((summary, end))
+}
+
+/// Clamps the planned leg coordinates to HROM's joint box. Knots respect it; the cubic Hermite
+/// interpolation between them can overshoot (measured: a thrust-less 50° crawl asked for a leg
+/// length beyond the thigh + shin reach and aborted the run with an error instead of ending in
+/// its slide).
+fn clamp_to_joint_box(x: &mut hrom::State, lim: &hrom::params::JointLimits) {
+    for leg in 0..hrom::N_LEGS {
+        let q = hrom::layout::leg_q(x, leg);
+        let c = nalgebra::Vector3::new(
+            q.x.clamp(lim.phi[0], lim.phi[1]),
+            q.y.clamp(lim.gamma[0], lim.gamma[1]),
+            q.z.clamp(lim.r[0], lim.r[1]),
+        );
+        hrom::layout::set_leg_q(x, leg, &c);
+    }
 }
