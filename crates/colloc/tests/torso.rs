@@ -164,3 +164,19 @@ fn joint_torque_bound_needs_the_torso_transcription() {
         other => panic!("expected an error naming joint_torque_max, got {:?}", other.map(|_| ())),
     }
 }
+
+/// Every slope of the list: torso plans of one trot cycle converge with the paper-form
+/// defect (all 18 torso entries, vec(R) included) ≤ 1e-6, virtual control ≤ 1e-8, every stance
+/// knot inside its cone, and mean thrust rising with slope.
+#[test]
+fn torso_plans_meet_the_paper_form_defect_on_every_slope() {
+    let mut last = -1.0;
+    for deg in [0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0] {
+        let r = plan(deg, Formulation::Torso, 78.48, false).report;
+        assert_eq!(r.status, ScpStatus::Converged, "{deg}°: {r:?}");
+        assert!(r.max_defect_full <= 1e-6 && r.max_virtual_control <= 1e-8, "{deg}°: {r:?}");
+        assert!(r.max_cone_use <= 1.0 + 1e-6, "{deg}°: {r:?}");
+        assert!(r.mean_thrust_n > last, "{deg}°: mean thrust {} after {last}", r.mean_thrust_n);
+        last = r.mean_thrust_n;
+    }
+}
