@@ -101,12 +101,13 @@ pub fn run(a: PlanArgs) -> Result<()> {
         );
         println!("  status              {}", r.status.as_str());
         println!("  SCP iterations      {}", r.scp_iterations);
+        let (vector, full) = if a.formulation == "torso" { (9, 18) } else { (33, 42) };
         println!(
-            "  max defect          {:.2e} (33 vector entries + rotation on the tangent of SO(3))",
+            "  max defect          {:.2e} ({vector} vector entries + rotation on the tangent of SO(3))",
             r.max_defect
         );
         println!(
-            "  max defect, 42 ent. {:.2e} (the paper's vec(R) form, incl. drift normal to SO(3))",
+            "  max defect, {full} ent. {:.2e} (the paper's vec(R) form, incl. drift normal to SO(3))",
             r.max_defect_full
         );
         println!("  max virtual control {:.2e}", r.max_virtual_control);

@@ -11,8 +11,8 @@
 //!   `‖p_hip,i − c_i‖ ≤ r_max` linearised at the iterate, `n̂ᵀ (p̄_hip,i − c_i + δp − R̄ [b_i]× δθ)
 //!   ≤ ρ` with `n̂` the iterate's hip-to-foot direction (exact to first order; as a second-order
 //!   cone it measured 15 % slower per tick), active for feet on a stance point, `ρ = max(r_max − 2 mm,
-//!   current length − 2 cm)`, so that a guess beyond reach is pulled back without making the QP
-//!   infeasible;
+//!   current length − min(2 cm, half the trust box's reach))`, so that a guess beyond reach is
+//!   pulled back without making the QP infeasible; the torque rows relax the same way;
 //! * second-order cones: friction per foot and knot, thrust per knot.
 //!
 //! One QP structure for every contact pattern: a foot without force keeps its GRF columns with
@@ -23,14 +23,12 @@
 #![allow(non_snake_case)]
 
 use crate::masks::{torso_interval_masks, write_masked, IntervalMasks};
-use crate::problem::{read_virtual_control, Merit, Problem, F_SCALE};
-use crate::qp::{Pattern, QpData, QpOptions};
+use crate::problem::{read_virtual_control, Merit, Problem};
 use crate::torso::{
     interval_defect, knee_torque_map, mid_contacts, torso_input, torso_state, TInput, TKnot, TState,
     TorsoInterval, TorsoKnot, TorsoModel, TT, TU, T_OFF, U_OFF,
 };
 use crate::transcription::{retract, tangent_error, NT};
-use clarabel::solver::SupportedConeT;
 use hrom::kinematics::{foot_position, leg_rates_from_hip_velocity};
 use hrom::layout;
 use hrom::so3::skew;
@@ -40,18 +38,16 @@ use nalgebra::Vector3;
 /// Variables per knot.
 pub(crate) const TZ: usize = TT + TU;
 /// Tangent offset of δṗ_b within the torso tangent.
-const TV: usize = 9;
+pub(crate) const TV: usize = 9;
 /// Margin of the linearised reach row below the leg-length limit (m): the half-space lets the
 /// length grow at second order in a tangential step; the margin absorbs that creep before the
 /// inverse kinematics would clamp the leg.
 const REACH_MARGIN: f64 = 2e-3;
-/// Per-iteration pull of a leg already beyond its reach back towards the bound (m): the row is
-/// never tighter than the iterate's length minus this, so the QP stays feasible from a bad guess.
+/// Largest per-iteration pull of a leg already beyond its reach back towards the bound (m); the
+/// pull is also capped at half of what the trust box allows, so the row never makes the QP
+/// infeasible. Rows of feet off a stance point (reach) or without force (torque) have zero
+/// coefficients and `b = 1`.
 const REACH_PULL: f64 = 0.02;
-/// Reach bound of a foot that is not on a stance point (m): inactive.
-const REACH_OFF: f64 = 10.0;
-/// Right-hand side of a joint-torque row of a foot without force: inactive.
-const TORQUE_OFF: f64 = 1e3;
 
 /// Buffers of the torso transcription.
 pub(crate) struct TorsoWs {
@@ -67,30 +63,30 @@ pub(crate) struct TorsoWs {
     on_point: Vec<[bool; N_LEGS]>,
     cand_d: Vec<[f64; TT]>,
     /// Structural pattern of the defect blocks (one for every contact pattern).
-    masks: IntervalMasks,
-    slot_def: usize,
-    slot_term: usize,
-    slot_tr: usize,
-    slot_reach: usize,
-    slot_tq: usize,
-    built: bool,
+    pub(crate) masks: IntervalMasks,
+    pub(crate) slot_def: usize,
+    pub(crate) slot_term: usize,
+    pub(crate) slot_tr: usize,
+    pub(crate) slot_reach: usize,
+    pub(crate) slot_tq: usize,
+    pub(crate) built: bool,
 }
 
-struct Rows {
-    init: usize,
-    def: usize,
-    term: usize,
-    nu: usize,
-    tr: usize,
-    fz: usize,
-    tq: usize,
-    fric: usize,
-    thrust: usize,
-    reach: usize,
-    m: usize,
+pub(crate) struct Rows {
+    pub(crate) init: usize,
+    pub(crate) def: usize,
+    pub(crate) term: usize,
+    pub(crate) nu: usize,
+    pub(crate) tr: usize,
+    pub(crate) fz: usize,
+    pub(crate) tq: usize,
+    pub(crate) fric: usize,
+    pub(crate) thrust: usize,
+    pub(crate) reach: usize,
+    pub(crate) m: usize,
 }
 
-fn var_x(k: usize) -> usize {
+pub(crate) fn var_x(k: usize) -> usize {
     TT * k
 }
 
@@ -174,7 +170,7 @@ fn slave_legs(p: &Params, t: &[f64], target: &[[Vector3<f64>; N_LEGS]], xs: &mut
 }
 
 impl Problem {
-    fn torso_rows(&self) -> Rows {
+    pub(crate) fn torso_rows(&self) -> Rows {
         let n = self.n;
         let init = 0;
         let def = TT;
@@ -191,7 +187,7 @@ impl Problem {
     }
 
     /// Joint-torque rows (± per joint, foot and knot), none when `joint_torque_max` is 0.
-    fn torque_rows(&self) -> usize {
+    pub(crate) fn torque_rows(&self) -> usize {
         if self.ps.joint_torque_max > 0.0 {
             2 * 3 * N_LEGS * self.n
         } else {
@@ -199,146 +195,16 @@ impl Problem {
         }
     }
 
-    fn tvar_u(&self, k: usize) -> usize {
+    pub(crate) fn tvar_u(&self, k: usize) -> usize {
         TT * self.n + TU * k
     }
 
-    fn tvar_nu(&self, j: usize, minus: bool) -> usize {
+    pub(crate) fn tvar_nu(&self, j: usize, minus: bool) -> usize {
         TZ * self.n + j + if minus { self.nc } else { 0 }
     }
 
-    fn ws(&mut self) -> &mut TorsoWs {
+    pub(crate) fn ws(&mut self) -> &mut TorsoWs {
         self.torso.as_deref_mut().expect("torso formulation")
-    }
-
-    /// Builds the single torso QP structure on first use; returns whether it built it.
-    pub(crate) fn torso_select_structure(&mut self) -> bool {
-        if self.ws().built {
-            return false;
-        }
-        let n = self.n;
-        let r = self.torso_rows();
-        let mut pat = Pattern::default();
-        let mut one = vec![];
-        for i in 0..TT {
-            one.push(pat.push(r.init + i, var_x(0) + i));
-        }
-        let slot_def = pat.len();
-        let mk = &self.torso.as_deref().expect("torso formulation").masks;
-        let per = mk.x0.len() + mk.u0.len() + mk.x1.len() + mk.u1.len();
-        let mut nu_minus = vec![];
-        for k in 0..n - 1 {
-            let row = r.def + TT * k;
-            for &(i, j) in &mk.x0 {
-                pat.push(row + i, var_x(k) + j);
-            }
-            for &(i, j) in &mk.u0 {
-                pat.push(row + i, self.tvar_u(k) + j);
-            }
-            for &(i, j) in &mk.x1 {
-                pat.push(row + i, var_x(k + 1) + j);
-            }
-            for &(i, j) in &mk.u1 {
-                pat.push(row + i, self.tvar_u(k + 1) + j);
-            }
-            for i in 0..TT {
-                one.push(pat.push(row + i, self.tvar_nu(TT * k + i, false)));
-                nu_minus.push(pat.push(row + i, self.tvar_nu(TT * k + i, true)));
-            }
-        }
-        debug_assert_eq!(pat.len(), slot_def + (n - 1) * (per + 2 * TT));
-        let slot_term = pat.len();
-        for i in 0..3 {
-            let j = TT * (n - 1) + i;
-            pat.push(r.term + i, var_x(n - 1) + TV + i);
-            pat.push(r.term + i, self.tvar_nu(j, false));
-            pat.push(r.term + i, self.tvar_nu(j, true));
-        }
-        let mut fixed: Vec<(usize, f64)> = vec![];
-        for j in 0..self.nc {
-            fixed.push((pat.push(r.nu + 2 * j, self.tvar_nu(j, false)), -1.0));
-            fixed.push((pat.push(r.nu + 2 * j + 1, self.tvar_nu(j, true)), -1.0));
-        }
-        let slot_tr = pat.len();
-        let mut a = 0;
-        for k in 0..n {
-            let vars = (if k > 0 { var_x(k)..var_x(k) + TT } else { 0..0 })
-                .chain(self.tvar_u(k)..self.tvar_u(k) + TU);
-            for v in vars {
-                pat.push(r.tr + 2 * a, v);
-                pat.push(r.tr + 2 * a + 1, v);
-                a += 1;
-            }
-        }
-        let grf_scale = self.ps.grf_max.max(0.1);
-        let (mu, f) = (self.ps.mu, F_SCALE);
-        for k in 0..n {
-            for leg in 0..N_LEGS {
-                let c = self.tvar_u(k) + 3 * leg;
-                fixed.push((pat.push(r.fz + N_LEGS * k + leg, c + 2), 1.0 / grf_scale));
-                let row = r.fric + 3 * (N_LEGS * k + leg);
-                fixed.push((pat.push(row, c + 2), -mu / f));
-                fixed.push((pat.push(row + 1, c), -1.0 / f));
-                fixed.push((pat.push(row + 2, c + 1), -1.0 / f));
-            }
-        }
-        for k in 0..n {
-            for i in 0..3 {
-                fixed.push((pat.push(r.thrust + 4 * k + 1 + i, self.tvar_u(k) + 12 + i), -1.0 / f));
-            }
-        }
-        // joint torques: ±(T Rᵀ δf)_j / τ_max ≤ (τ_max ∓ τ̄_j) / τ_max
-        let slot_tq = pat.len();
-        if self.torque_rows() > 0 {
-            for k in 0..n {
-                for leg in 0..N_LEGS {
-                    let c = self.tvar_u(k) + 3 * leg;
-                    for row in 0..6 {
-                        for i in 0..3 {
-                            pat.push(r.tq + 6 * (N_LEGS * k + leg) + row, c + i);
-                        }
-                    }
-                }
-            }
-        }
-        // reach: n̂ᵀ (p̄_hip − c + δp − R̄ [b]× δθ) ≤ ρ (n̂ the iterate's hip-to-foot direction)
-        let slot_reach = pat.len();
-        for k in 1..n {
-            for leg in 0..N_LEGS {
-                for j in 0..6 {
-                    pat.push(r.reach + N_LEGS * (k - 1) + leg, var_x(k) + j);
-                }
-            }
-        }
-        let nvar = TZ * n + 2 * self.nc;
-        let mut cones =
-            vec![SupportedConeT::ZeroConeT(r.nu), SupportedConeT::NonnegativeConeT(r.fric - r.nu)];
-        cones.extend((0..N_LEGS * n).map(|_| SupportedConeT::SecondOrderConeT(3)));
-        cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(4)));
-        let opts = QpOptions {
-            max_iter: self.scp.qp_max_iter,
-            tol: self.scp.qp_tol,
-            refinement: self.scp.qp_refinement,
-        };
-        self.qp = QpData::new(nvar, r.m, &pat, TZ * n, cones, opts);
-        for s in one {
-            self.qp.a_slot[s] = 1.0;
-        }
-        for s in nu_minus {
-            self.qp.a_slot[s] = -1.0;
-        }
-        for (s, v) in fixed {
-            self.qp.a_slot[s] = v;
-        }
-        let ws = self.ws();
-        ws.slot_def = slot_def;
-        ws.slot_term = slot_term;
-        ws.slot_tr = slot_tr;
-        ws.slot_reach = slot_reach;
-        ws.slot_tq = slot_tq;
-        ws.built = true;
-        self.structures_built += 1;
-        true
     }
 
     /// Schedule-dependent data of the torso QP: cost diagonal and reach-row activity.
@@ -519,23 +385,28 @@ impl Problem {
         let tau_max = self.ps.joint_torque_max;
         if tau_max > 0.0 {
             let p = &self.model.params;
+            // largest per-component force step the trust box allows (N)
+            let df = r * ws.sigma[TT];
             for k in 0..n {
                 let rt = layout::rotation(&self.x[k]).transpose();
                 for leg in 0..N_LEGS {
+                    let on = self.force_ok[k][leg];
                     let map = knee_torque_map(p, &layout::leg_q(&self.x[k], leg)) * rt;
                     let tau = map * layout::grf(&self.u[k], leg);
                     let base = 6 * (N_LEGS * k + leg);
                     for j in 0..3 {
+                        // an iterate beyond the bound is pulled back by at most half of what the
+                        // trust box allows, so the row never makes the QP infeasible
+                        let reach = map.row(j).abs().sum() * df;
+                        let bound = tau_max.max(tau[j].abs() - 0.5 * reach);
                         for (side, sign) in [(0, 1.0), (1, -1.0)] {
                             let row = base + 2 * j + side;
                             for i in 0..3 {
-                                a[ws.slot_tq + 3 * row + i] = sign * map[(j, i)] / tau_max;
+                                a[ws.slot_tq + 3 * row + i] =
+                                    if on { sign * map[(j, i)] / tau_max } else { 0.0 };
                             }
-                            self.qp.b[rows.tq + row] = if self.force_ok[k][leg] {
-                                (tau_max - sign * tau[j]) / tau_max
-                            } else {
-                                TORQUE_OFF
-                            };
+                            self.qp.b[rows.tq + row] =
+                                if on { (bound - sign * tau[j]) / tau_max } else { 1.0 };
                         }
                     }
                 }
@@ -548,6 +419,7 @@ impl Problem {
         // ---- reach: nonneg row b − A z ≥ 0 with A = n̂ᵀ [−R̄[b]×, I], b = ρ − ‖gap‖
         let p = &self.model.params;
         let r_max = p.limits.r[1] - REACH_MARGIN;
+        let pull = 0.5 * r * ws.sigma[3];
         for k in 1..n {
             let rot = layout::rotation(&self.x[k]);
             let pos = layout::position(&self.x[k]);
@@ -556,13 +428,15 @@ impl Problem {
                 let gap = pos + rot * p.hip_offset[leg] - self.target[k][leg];
                 let len = gap.norm().max(1e-9);
                 let nh = gap / len;
-                let rho = if ws.on_point[k][leg] { r_max.max(len - REACH_PULL) } else { REACH_OFF };
-                self.qp.b[row] = rho - len;
+                let on = ws.on_point[k][leg];
+                // a leg beyond reach is pulled back by at most half of what the trust box allows
+                let rho = r_max.max(len - REACH_PULL.min(pull));
+                self.qp.b[row] = if on { rho - len } else { 1.0 };
                 let th = -(nh.transpose() * rot * skew(&p.hip_offset[leg]));
                 let s0 = ws.slot_reach + 6 * (N_LEGS * (k - 1) + leg);
                 for j in 0..3 {
-                    a[s0 + j] = th[j];
-                    a[s0 + 3 + j] = nh[j];
+                    a[s0 + j] = if on { th[j] } else { 0.0 };
+                    a[s0 + 3 + j] = if on { nh[j] } else { 0.0 };
                 }
             }
         }

@@ -49,10 +49,12 @@ pub struct PlanReport {
     /// Clarabel interior-point iterations summed over the run.
     pub qp_iterations: u32,
     /// Max over intervals of `|x_k+1 − x_k − h (f_k + 4 f_c + f_k+1)/6|` over the 33 vector
-    /// state entries and the 3 tangent-space rotation entries (what the SCP drives to zero).
+    /// state entries and the 3 tangent-space rotation entries (what the SCP drives to zero); for
+    /// the torso transcription over its 9 vector entries and 3 rotation entries.
     pub max_defect: f64,
-    /// The same over all 42 entries of the paper's `vec(R)` form, including the 6 components
-    /// normal to SO(3) (Hermite–Simpson drift off the manifold; reported, not constrained).
+    /// The same over all 42 entries of the paper's `vec(R)` form (torso: its 18 entries),
+    /// including the 6 components normal to SO(3) (Hermite–Simpson drift off the manifold;
+    /// reported, not constrained).
     pub max_defect_full: f64,
     /// Max foot-constraint error at the knots (m).
     pub max_foot_error: f64,

@@ -47,10 +47,12 @@ pub struct Merit {
     /// Sum of |projected defects| and |foot errors| (without λ).
     pub violation: f64,
     /// Max over intervals of the defect `|x_k+1 − x_k − h (f_k + 4 f_c + f_k+1)/6|` on the 33
-    /// vector entries and the 3 rotation entries projected on the tangent space of SO(3).
+    /// vector entries and the 3 rotation entries projected on the tangent space of SO(3) (torso
+    /// transcription: 9 + 3).
     pub max_defect: f64,
-    /// The same over all 42 entries of the paper form, i.e. including the 6 components of the
-    /// rotation defect normal to SO(3) (Hermite–Simpson drift off the manifold, not constrained).
+    /// The same over all 42 entries of the paper form (torso: 18), i.e. including the 6
+    /// components of the rotation defect normal to SO(3) (Hermite–Simpson drift off the
+    /// manifold, not constrained).
     pub max_defect_full: f64,
     /// Max foot constraint error (m).
     pub max_foot_error: f64,

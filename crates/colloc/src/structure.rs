@@ -16,9 +16,11 @@
 //! least recently used is dropped.
 #![allow(non_snake_case)]
 
+use crate::condensed::{var_x as tvar_x, TV, TZ};
 use crate::masks::{interval_masks, IntervalMasks};
 use crate::problem::{box_scale, var_x, BoxKind, Problem, F_SCALE, NZ};
 use crate::qp::{Pattern, QpData, QpOptions};
+use crate::torso::{TT, TU};
 use crate::transcription::{NT, T_V};
 use clarabel::solver::SupportedConeT;
 use hrom::layout::{U_G, U_T};
@@ -266,6 +268,140 @@ impl Problem {
             idx += 1;
         }
         debug_assert_eq!(idx, s.len());
+    }
+}
+
+/// The torso transcription's single structure ([`crate::condensed`]): every contact pattern in
+/// one pattern, so the gait schedule only changes values.
+impl Problem {
+    /// Builds the single torso QP structure on first use; returns whether it built it.
+    pub(crate) fn torso_select_structure(&mut self) -> bool {
+        if self.ws().built {
+            return false;
+        }
+        let n = self.n;
+        let r = self.torso_rows();
+        let mut pat = Pattern::default();
+        let mut one = vec![];
+        for i in 0..TT {
+            one.push(pat.push(r.init + i, tvar_x(0) + i));
+        }
+        let slot_def = pat.len();
+        let mk = &self.torso.as_deref().expect("torso formulation").masks;
+        let per = mk.x0.len() + mk.u0.len() + mk.x1.len() + mk.u1.len();
+        let mut nu_minus = vec![];
+        for k in 0..n - 1 {
+            let row = r.def + TT * k;
+            for &(i, j) in &mk.x0 {
+                pat.push(row + i, tvar_x(k) + j);
+            }
+            for &(i, j) in &mk.u0 {
+                pat.push(row + i, self.tvar_u(k) + j);
+            }
+            for &(i, j) in &mk.x1 {
+                pat.push(row + i, tvar_x(k + 1) + j);
+            }
+            for &(i, j) in &mk.u1 {
+                pat.push(row + i, self.tvar_u(k + 1) + j);
+            }
+            for i in 0..TT {
+                one.push(pat.push(row + i, self.tvar_nu(TT * k + i, false)));
+                nu_minus.push(pat.push(row + i, self.tvar_nu(TT * k + i, true)));
+            }
+        }
+        debug_assert_eq!(pat.len(), slot_def + (n - 1) * (per + 2 * TT));
+        let slot_term = pat.len();
+        for i in 0..3 {
+            let j = TT * (n - 1) + i;
+            pat.push(r.term + i, tvar_x(n - 1) + TV + i);
+            pat.push(r.term + i, self.tvar_nu(j, false));
+            pat.push(r.term + i, self.tvar_nu(j, true));
+        }
+        let mut fixed: Vec<(usize, f64)> = vec![];
+        for j in 0..self.nc {
+            fixed.push((pat.push(r.nu + 2 * j, self.tvar_nu(j, false)), -1.0));
+            fixed.push((pat.push(r.nu + 2 * j + 1, self.tvar_nu(j, true)), -1.0));
+        }
+        let slot_tr = pat.len();
+        let mut a = 0;
+        for k in 0..n {
+            let vars = (if k > 0 { tvar_x(k)..tvar_x(k) + TT } else { 0..0 })
+                .chain(self.tvar_u(k)..self.tvar_u(k) + TU);
+            for v in vars {
+                pat.push(r.tr + 2 * a, v);
+                pat.push(r.tr + 2 * a + 1, v);
+                a += 1;
+            }
+        }
+        let grf_scale = self.ps.grf_max.max(0.1);
+        let (mu, f) = (self.ps.mu, F_SCALE);
+        for k in 0..n {
+            for leg in 0..N_LEGS {
+                let c = self.tvar_u(k) + 3 * leg;
+                fixed.push((pat.push(r.fz + N_LEGS * k + leg, c + 2), 1.0 / grf_scale));
+                let row = r.fric + 3 * (N_LEGS * k + leg);
+                fixed.push((pat.push(row, c + 2), -mu / f));
+                fixed.push((pat.push(row + 1, c), -1.0 / f));
+                fixed.push((pat.push(row + 2, c + 1), -1.0 / f));
+            }
+        }
+        for k in 0..n {
+            for i in 0..3 {
+                fixed.push((pat.push(r.thrust + 4 * k + 1 + i, self.tvar_u(k) + 12 + i), -1.0 / f));
+            }
+        }
+        // joint torques: ±(T Rᵀ δf)_j / τ_max ≤ (τ_max ∓ τ̄_j) / τ_max
+        let slot_tq = pat.len();
+        if self.torque_rows() > 0 {
+            for k in 0..n {
+                for leg in 0..N_LEGS {
+                    let c = self.tvar_u(k) + 3 * leg;
+                    for row in 0..6 {
+                        for i in 0..3 {
+                            pat.push(r.tq + 6 * (N_LEGS * k + leg) + row, c + i);
+                        }
+                    }
+                }
+            }
+        }
+        // reach: n̂ᵀ (p̄_hip − c + δp − R̄ [b]× δθ) ≤ ρ (n̂ the iterate's hip-to-foot direction)
+        let slot_reach = pat.len();
+        for k in 1..n {
+            for leg in 0..N_LEGS {
+                for j in 0..6 {
+                    pat.push(r.reach + N_LEGS * (k - 1) + leg, tvar_x(k) + j);
+                }
+            }
+        }
+        let nvar = TZ * n + 2 * self.nc;
+        let mut cones =
+            vec![SupportedConeT::ZeroConeT(r.nu), SupportedConeT::NonnegativeConeT(r.fric - r.nu)];
+        cones.extend((0..N_LEGS * n).map(|_| SupportedConeT::SecondOrderConeT(3)));
+        cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(4)));
+        let opts = QpOptions {
+            max_iter: self.scp.qp_max_iter,
+            tol: self.scp.qp_tol,
+            refinement: self.scp.qp_refinement,
+        };
+        self.qp = QpData::new(nvar, r.m, &pat, TZ * n, cones, opts);
+        for s in one {
+            self.qp.a_slot[s] = 1.0;
+        }
+        for s in nu_minus {
+            self.qp.a_slot[s] = -1.0;
+        }
+        for (s, v) in fixed {
+            self.qp.a_slot[s] = v;
+        }
+        let ws = self.ws();
+        ws.slot_def = slot_def;
+        ws.slot_term = slot_term;
+        ws.slot_tr = slot_tr;
+        ws.slot_reach = slot_reach;
+        ws.slot_tq = slot_tq;
+        ws.built = true;
+        self.structures_built += 1;
+        true
     }
 }
 

@@ -180,3 +180,23 @@ fn torso_plans_meet_the_paper_form_defect_on_every_slope() {
         last = r.mean_thrust_n;
     }
 }
+
+/// Hard reach and torque rows relax with the trust radius: from an iterate beyond either bound a
+/// small trust region still gives a feasible QP (a review found both rows infeasible below a
+/// radius of ≈ 0.15: `QpFailed` after two iterations where the full transcription converged).
+#[test]
+fn reach_and_torque_rows_stay_feasible_in_a_small_trust_region() {
+    let p = Params::husky();
+    let x0 = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
+    let scp = ScpSettings { trust_init: 0.05, ..ScpSettings::default() };
+    let mut high = torso_settings();
+    high.reference.height = 0.42;
+    let weak = ProblemSettings { joint_torque_max: 3.0, ..torso_settings() };
+    for (deg, ps, what) in [(20.0, high, "reach"), (0.0, weak, "torque")] {
+        let m = Model::new(p, f64::to_radians(deg)).unwrap();
+        let r = Planner::new(m, ps, scp).unwrap().plan(0.0, &x0).unwrap().report;
+        println!("{what}: {r:?}");
+        assert!(!matches!(r.status, ScpStatus::QpFailed | ScpStatus::TrustRegionCollapsed), "{what}: {r:?}");
+        assert!(r.max_virtual_control <= 1e-8, "{what}: {r:?}");
+    }
+}

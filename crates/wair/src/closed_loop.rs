@@ -218,7 +218,7 @@ fn simulate(
                 }
             }
             active.sample(t, &mut sample);
-            clamp_to_joint_box(&mut sample.x, &params.limits);
+            clamp_to_joint_box(&mut sample.x, &params);
             let mut reference = PlanReference::from_hrom(&sample.x, &sample.u, sample.stance);
             if !sc.thrust {
                 reference.thrust = nalgebra::Vector3::zeros();
@@ -337,17 +337,22 @@ fn simulate(
     Ok((summary, end))
 }
 
-/// Clamps the planned leg coordinates to HROM's joint box. Knots respect it; the cubic Hermite
+/// Clamps the planned leg coordinates to HROM's joint box and the leg length to what thigh and
+/// shin reach (the box may be configured wider). Knots respect the box; the cubic Hermite
 /// interpolation between them can overshoot (measured: a thrust-less 50° crawl asked for a leg
 /// length beyond the thigh + shin reach and aborted the run with an error instead of ending in
 /// its slide).
-fn clamp_to_joint_box(x: &mut hrom::State, lim: &hrom::params::JointLimits) {
+fn clamp_to_joint_box(x: &mut hrom::State, p: &hrom::Params) {
+    let lim = &p.limits;
+    let lo = lim.r[0].max((p.thigh_length - p.shin_length).abs() + 1e-6);
+    // never an empty interval (clamp would panic): a box wholly beyond reach clamps to its end
+    let hi = lim.r[1].min(p.thigh_length + p.shin_length - 1e-6).max(lo);
     for leg in 0..hrom::N_LEGS {
         let q = hrom::layout::leg_q(x, leg);
         let c = nalgebra::Vector3::new(
             q.x.clamp(lim.phi[0], lim.phi[1]),
             q.y.clamp(lim.gamma[0], lim.gamma[1]),
-            q.z.clamp(lim.r[0], lim.r[1]),
+            q.z.clamp(lo, hi),
         );
         hrom::layout::set_leg_q(x, leg, &c);
     }
