@@ -112,6 +112,26 @@ fn thrusters_off_walking_trot_climbs_20_degrees() {
     assert_climbs_without_thrust(20.0, wair::GaitKind::WalkingTrot);
 }
 
+/// Thrusters off at 25°: with the default posture the walking trot falls (the pair's hind foot
+/// needs more than the 40 N bound); crouched (COM 0.22 m) with a 45 N bound it climbs.
+#[test]
+fn thrusters_off_crouched_walking_trot_climbs_25_degrees() {
+    let mut sc = Scenario {
+        slope_deg: 25.0,
+        gait: wair::GaitKind::WalkingTrot,
+        thrust: false,
+        distance_m: 0.5,
+        duration_s: 8.0,
+        ..Default::default()
+    };
+    sc.mpc.problem.grf_max = 45.0;
+    sc.mpc.problem.reference.height = 0.22;
+    let s = run(sc);
+    println!("{}", row(&s));
+    assert!(!s.fell, "crouched 25° walking trot fell: {}", s.fall_reason);
+    assert!(s.climbed_m >= 0.5 && s.max_slip_m <= 0.01, "climbed {} m, slip {} m", s.climbed_m, s.max_slip_m);
+}
+
 /// Thrusters off below atan(μ) with the default trot: the target is a successful climb.
 /// Measured: it does not hold — the thrust-less duty-0.5 trot falls even on flat ground (after
 /// 3.7 s at 0°, 0.67 s at 20°): at every pair switch there is a knot where no foot may carry
