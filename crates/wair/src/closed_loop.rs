@@ -321,6 +321,11 @@ fn simulate(
         thrust: sc.thrust,
         mu: sc.mu,
         gait: sc.gait.name().into(),
+        mpc_formulation: match sc.mpc.problem.formulation {
+            colloc::Formulation::Torso => "torso",
+            colloc::Formulation::Full => "full",
+        }
+        .into(),
         reached_distance: matches!(end, End::Completed),
         end: match &end {
             End::Completed => "completed",

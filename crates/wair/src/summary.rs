@@ -63,6 +63,8 @@ pub struct Summary {
     pub mu: f64,
     /// Gait name.
     pub gait: String,
+    /// The MPC's transcription: `torso` (default) or `full` (the paper's).
+    pub mpc_formulation: String,
     /// Whether the target distance was reached.
     pub reached_distance: bool,
     /// How the run ended: `completed`, `time_cap`, `fell`, `interrupted`.
@@ -108,7 +110,10 @@ impl Summary {
             ("peak joint torque", format!("{:.2} N·m", self.peak_joint_torque_nm)),
             (
                 "MPC p50 / p99 / max",
-                format!("{:.2} / {:.2} / {:.2} ms", self.mpc_ms_p50, self.mpc_ms_p99, self.mpc_ms_max),
+                format!(
+                    "{:.2} / {:.2} / {:.2} ms ({} transcription)",
+                    self.mpc_ms_p50, self.mpc_ms_p99, self.mpc_ms_max, self.mpc_formulation
+                ),
             ),
             (
                 "SCP iterations",
