@@ -31,6 +31,25 @@ fn plan_json_has_the_keys_and_converges_on_flat_ground() {
     assert!(full >= v["max_defect"].as_f64().unwrap() && full < 1e-3, "{full}");
 }
 
+/// The torso transcription from the CLI: converged, paper-form defect over its 18 entries ≤ 1e-6.
+#[test]
+fn plan_torso_formulation_converges_at_45_degrees() {
+    let out = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+        .args(["plan", "--slope", "45", "--formulation", "torso", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "converged", "{v}");
+    assert!(v["max_defect_full"].as_f64().unwrap() <= 1e-6, "{v}");
+    let bad = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+        .args(["plan", "--formulation", "fast"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--formulation"));
+}
+
 #[test]
 fn plan_rejects_zero_knots() {
     let out = Command::new(env!("CARGO_BIN_EXE_wair-cli")).args(["plan", "--knots", "0"]).output().unwrap();

@@ -380,5 +380,13 @@ mod tests {
         assert!(s.validate().unwrap_err().to_string().contains("mpc_rate_hz"));
         let s = Scenario::from_toml("[plant]\nslope_deg = 30").unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("plant.slope_deg"));
+        // the MPC transcription: names listed for an unknown one; torque rows need the torso one
+        let e = Scenario::from_toml("[mpc.problem]\nformulation = \"fast\"").unwrap_err().to_string();
+        assert!(e.contains("fast") && e.contains("torso") && e.contains("full"), "{e}");
+        let s = Scenario::from_toml("[mpc.problem]\nformulation = \"full\"\njoint_torque_max = 5.0").unwrap();
+        assert!(s.validate().unwrap_err().to_string().contains("joint_torque_max"));
+        let s = Scenario::from_toml("[mpc.problem]\njoint_torque_max = -1.0").unwrap();
+        assert!(s.validate().unwrap_err().to_string().contains("joint_torque_max"));
+        Scenario::from_toml("[mpc.problem]\nformulation = \"full\"").unwrap().validate().unwrap();
     }
 }
