@@ -29,7 +29,7 @@ use crate::torso::{
     TorsoInterval, TorsoKnot, TorsoModel, TT, TU, T_OFF, U_OFF,
 };
 use crate::transcription::{retract, tangent_error, NT};
-use hrom::kinematics::{foot_position, leg_rates_from_hip_velocity};
+use hrom::kinematics::{foot_position, leg_ik_from_hip_clamped, leg_rates_from_hip_velocity};
 use hrom::layout;
 use hrom::so3::skew;
 use hrom::{Input, Params, State, N_LEGS};
@@ -123,16 +123,6 @@ pub(crate) fn torso_nc(n: usize) -> usize {
     TT * (n - 1) + 3
 }
 
-/// Leg coordinates placing the foot at `d` from the hip (body frame), clamped to the joint box
-/// (exact inverse of `foot_from_hip` inside it).
-fn clamped_ik(d: &Vector3<f64>, p: &Params) -> Vector3<f64> {
-    let lim = &p.limits;
-    let len = d.norm().max(1e-9);
-    let phi = (-d.x / len).clamp(-1.0, 1.0).asin().clamp(lim.phi[0], lim.phi[1]);
-    let gamma = d.y.atan2(-d.z).clamp(lim.gamma[0], lim.gamma[1]);
-    Vector3::new(phi, gamma, len.clamp(lim.r[0], lim.r[1]))
-}
-
 /// Slaves the legs of knots `1..n` to the torso and the foot targets (see the module doc);
 /// `u_L` of every knot from the rates.
 fn slave_legs(p: &Params, t: &[f64], target: &[[Vector3<f64>; N_LEGS]], xs: &mut [State], us: &mut [Input]) {
@@ -149,7 +139,7 @@ fn slave_legs(p: &Params, t: &[f64], target: &[[Vector3<f64>; N_LEGS]], xs: &mut
         let v = layout::velocity(x);
         for leg in 0..N_LEGS {
             let rel = r.transpose() * (target[k][leg] - pos);
-            let q = clamped_ik(&(rel - p.hip_offset[leg]), p);
+            let q = leg_ik_from_hip_clamped(&(rel - p.hip_offset[leg]), &p.limits);
             let cdot = (target[b][leg] - target[a][leg]) / (t[b] - t[a]);
             let d_dot = r.transpose() * (cdot - v) - w.cross(&rel);
             let mut qd = leg_rates_from_hip_velocity(&q, &d_dot).unwrap_or_else(Vector3::zeros);

@@ -164,8 +164,7 @@ pub fn leg_ik_from_hip(d: &Vector3<f64>, limits: &JointLimits) -> Result<Vector3
     if r < limits.r[0] - IK_TOL || r > limits.r[1] + IK_TOL {
         return Err(HromError::OutOfReach { joint: "r", value: r });
     }
-    let phi = libm::asin((-d.x / r).clamp(-1.0, 1.0));
-    let gamma = libm::atan2(d.y, -d.z);
+    let (phi, gamma) = ik_angles(d, r);
     if phi < limits.phi[0] - IK_TOL || phi > limits.phi[1] + IK_TOL {
         return Err(HromError::OutOfReach { joint: "phi", value: phi });
     }
@@ -173,6 +172,25 @@ pub fn leg_ik_from_hip(d: &Vector3<f64>, limits: &JointLimits) -> Result<Vector3
         return Err(HromError::OutOfReach { joint: "gamma", value: gamma });
     }
     Ok(Vector3::new(phi, gamma, r))
+}
+
+/// The angles `(φ, γ)` of [`foot_from_hip`]'s inverse for a foot at `d` with length `r` (m).
+#[inline]
+fn ik_angles(d: &Vector3<f64>, r: f64) -> (f64, f64) {
+    (libm::asin((-d.x / r).clamp(-1.0, 1.0)), libm::atan2(d.y, -d.z))
+}
+
+/// [`leg_ik_from_hip`] that never fails: each of `(φ, γ, r)` clamped to its joint box instead of
+/// an error (the same result inside the box, round-off on its faces clamped onto them; a finite
+/// `d` gives a finite result).
+pub fn leg_ik_from_hip_clamped(d: &Vector3<f64>, limits: &JointLimits) -> Vector3<f64> {
+    let r = d.norm();
+    let (phi, gamma) = ik_angles(d, r.max(1e-9));
+    Vector3::new(
+        phi.clamp(limits.phi[0], limits.phi[1]),
+        gamma.clamp(limits.gamma[0], limits.gamma[1]),
+        r.clamp(limits.r[0], limits.r[1]),
+    )
 }
 
 /// Inverse kinematics of leg `leg`: foot position from the COM in the body frame (m) → `(φ, γ, r)`.
@@ -215,10 +233,23 @@ mod tests {
                     );
                     let back = leg_ik_from_hip(&foot_from_hip(&q), &lim).unwrap();
                     worst = worst.max((back - q).amax());
+                    // equal inside the box; on its faces round-off is clamped exactly onto it
+                    assert!((leg_ik_from_hip_clamped(&foot_from_hip(&q), &lim) - back).amax() <= IK_TOL);
                 }
             }
         }
         assert!(worst < 1e-12, "worst IK error {worst}");
+    }
+
+    /// Beyond reach the clamped IK keeps the direction and clamps the length (and the angles).
+    #[test]
+    fn clamped_ik_clamps_instead_of_failing() {
+        let lim = JointLimits::default();
+        let q = leg_ik_from_hip_clamped(&Vector3::new(0.0, 0.0, -0.5), &lim);
+        assert_eq!(q, Vector3::new(0.0, 0.0, lim.r[1]));
+        let q = leg_ik_from_hip_clamped(&Vector3::new(0.0, 0.3, -0.01), &lim);
+        assert_eq!(q.y, lim.gamma[1]);
+        assert!(leg_ik_from_hip_clamped(&Vector3::zeros(), &lim).iter().all(|v| v.is_finite()));
     }
 
     #[test]
