@@ -56,6 +56,7 @@
 
 pub(crate) mod condensed;
 pub mod error;
+pub(crate) mod full;
 pub mod gait;
 pub(crate) mod horizon;
 pub(crate) mod masks;
