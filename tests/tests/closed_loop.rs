@@ -132,6 +132,59 @@ fn thrusters_off_crouched_walking_trot_climbs_25_degrees() {
     assert!(s.climbed_m >= 0.5 && s.max_slip_m <= 0.01, "climbed {} m, slip {} m", s.climbed_m, s.max_slip_m);
 }
 
+/// The thrust-less recipe for steep slopes: walking trot, stance lean 1 (footholds `h tan θ` down
+/// the slope, legs plumb under the COM) at COM height 0.20 m, with the planner's friction μ_plan
+/// between tan θ and the plant's μ.
+fn leaned(slope_deg: f64, mu: f64, mu_plan: f64) -> Summary {
+    let mut sc = Scenario {
+        slope_deg,
+        gait: wair::GaitKind::WalkingTrot,
+        thrust: false,
+        mu,
+        mu_plan,
+        lean: 1.0,
+        distance_m: 0.5,
+        duration_s: 8.0,
+        ..Default::default()
+    };
+    sc.mpc.problem.reference.height = 0.20;
+    let s = run(sc);
+    println!("{}", row(&s));
+    s
+}
+
+/// Thrusters off at 35° and 40° (below atan μ = 45°): leaned, the walking trot climbs without a
+/// fall and with slip ≤ 1 cm, and its joints stay clear of the 10 N·m limit that stops the
+/// unleaned stance at 25–30°.
+#[test]
+fn thrusters_off_leaned_walking_trot_climbs_35_and_40_degrees() {
+    for (deg, mu_plan) in [(35.0, 0.85), (40.0, 0.9)] {
+        let s = leaned(deg, 1.0, mu_plan);
+        assert!(!s.fell, "{deg}° fell: {}", s.fall_reason);
+        assert!(
+            s.climbed_m >= 0.5 && s.max_slip_m <= 0.01,
+            "{deg}°: climbed {} m, slip {} m",
+            s.climbed_m,
+            s.max_slip_m
+        );
+        assert!(s.peak_joint_torque_nm < 9.0, "{deg}°: joints at {} N·m", s.peak_joint_torque_nm);
+    }
+}
+
+/// The thrust-less limit follows the friction: with μ = 0.6 (atan μ = 31°) the same recipe
+/// (μ_plan = 0.85 μ) climbs 25° and fails detectably at 35°.
+#[test]
+fn thrusters_off_limit_follows_friction() {
+    let below = leaned(25.0, 0.6, 0.51);
+    assert!(
+        !below.fell && below.climbed_m >= 0.5 && below.max_slip_m <= 0.01,
+        "25° at μ 0.6: {}",
+        row(&below)
+    );
+    let above = leaned(35.0, 0.6, 0.51);
+    assert!(above.fell || above.max_slip_m > 0.01, "35° at μ 0.6 neither fell nor slipped: {}", row(&above));
+}
+
 /// Thrusters off below atan(μ) with the default trot: the target is a successful climb.
 /// Measured: it does not hold — the thrust-less duty-0.5 trot falls even on flat ground (after
 /// 3.7 s at 0°, 0.67 s at 20°): at every pair switch there is a knot where no foot may carry

@@ -33,6 +33,10 @@ pub struct ScenarioFlags {
     /// Planning friction coefficient μ_plan.
     #[arg(long)]
     mu_plan: Option<f64>,
+    /// Stance lean λ ∈ [0, 1]: footholds down the slope, legs plumb under the COM (thrust-less
+    /// climbing)
+    #[arg(long)]
+    lean: Option<f64>,
     /// Thrusters off.
     #[arg(long)]
     no_thrust: bool,
@@ -73,6 +77,7 @@ impl ScenarioFlags {
         set(&mut s.speed_mps, self.speed);
         set(&mut s.mu, self.mu);
         set(&mut s.mu_plan, self.mu_plan);
+        set(&mut s.lean, self.lean);
         set(&mut s.mpc_rate_hz, self.mpc_rate);
         if let Some(seed) = self.seed {
             s.seed = seed;
@@ -154,10 +159,15 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     let out = wair::run(&s, &hooks).map_err(config_error)?;
     bar.finish_and_clear();
     println!(
-        "WAIR closed loop — {}° slope, {}, thrust {}",
+        "WAIR closed loop — {}° slope, {}, thrust {}{}",
         s.slope_deg,
         s.gait.name(),
-        if s.thrust { "on" } else { "off" }
+        if s.thrust { "on" } else { "off" },
+        if s.lean > 0.0 {
+            format!(", lean {} at COM height {} m", s.lean, s.mpc.problem.reference.height)
+        } else {
+            String::new()
+        }
     );
     print!("{}", out.summary.table());
     if let Some(p) = &out.log {

@@ -28,10 +28,11 @@ impl Problem {
         let p0 = layout::position(x0);
         let rf = self.ps.reference;
         let v = rf.speed;
+        let shift = rf.lean_shift(self.model.slope());
         let landing = |leg: usize, t_td: f64| -> Vector3<f64> {
             let tc = t_td + 0.5 * g.stance_duration(leg) - t0;
             let lh = p.hip_offset[leg];
-            Vector3::new(p0.x + v * tc + lh.x, p0.y + lh.y, 0.0)
+            Vector3::new(p0.x + v * tc + lh.x + shift, p0.y + lh.y, 0.0)
         };
         for leg in 0..N_LEGS {
             let foot0 = foot_position(&p, x0, leg);
@@ -67,7 +68,9 @@ impl Problem {
         // reference states
         for k in 0..n {
             let mut xr = State::zeros();
-            let q = Vector3::new(rf.posture[0], rf.posture[1], rf.posture[2]);
+            // φ > 0 puts the foot behind the hip: lean with the footholds
+            let phi_lean = (-shift).atan2(rf.height + p.hip_offset[0].z);
+            let q = Vector3::new(rf.posture[0] + phi_lean, rf.posture[1], rf.posture[2]);
             for leg in 0..N_LEGS {
                 layout::set_leg_q(&mut xr, leg, &q);
             }

@@ -64,11 +64,33 @@ pub struct Reference {
     pub height: f64,
     /// Nominal leg posture (φ rad, γ rad, r m). Default (0, 0, 0.30).
     pub posture: [f64; 3],
+    /// Stance lean λ ∈ [0, 1] (–): footholds move down the slope by `λ h tan θ` (at most
+    /// [`Reference::MAX_LEAN_SHIFT`]), so that at λ = 1 the support centre lies on the COM's
+    /// gravity line and the stance legs stand plumb. Without it (λ = 0, the paper's stance under
+    /// the hips) the slope-parallel weight `m g sin θ` pitches the body about the feet with lever
+    /// `h`, and the hind feet and joints carry the difference; thrust takes it in the paper.
+    /// The posture reference's φ leans with the feet. Default 0.
+    pub lean: f64,
+}
+
+impl Reference {
+    /// Largest down-slope foothold shift of [`Reference::lean`] (m).
+    pub const MAX_LEAN_SHIFT: f64 = 0.2;
+
+    /// Down-slope foothold shift on a slope of `slope_rad` (m, ≤ 0 along x of S): `−λ h tan θ`,
+    /// clamped to [`Reference::MAX_LEAN_SHIFT`]; 0 on walls and overhangs (θ ≥ 90°), where no
+    /// support lies under the COM.
+    pub fn lean_shift(&self, slope_rad: f64) -> f64 {
+        if self.lean == 0.0 || slope_rad >= core::f64::consts::FRAC_PI_2 {
+            return 0.0;
+        }
+        -(self.lean * self.height * slope_rad.tan()).min(Self::MAX_LEAN_SHIFT)
+    }
 }
 
 impl Default for Reference {
     fn default() -> Self {
-        Self { speed: 0.15, height: 0.2585, posture: [0.0, 0.0, 0.30] }
+        Self { speed: 0.15, height: 0.2585, posture: [0.0, 0.0, 0.30], lean: 0.0 }
     }
 }
 
@@ -168,6 +190,12 @@ impl ProblemSettings {
             ">= 0 N·m, and 0 unless formulation = \"torso\"",
         )?;
         check_range("reference.height", self.reference.height, self.reference.height > 0.0, "> 0 m")?;
+        check_range(
+            "reference.lean",
+            self.reference.lean,
+            (0.0..=1.0).contains(&self.reference.lean),
+            "[0, 1]",
+        )?;
         check_range(
             "reference.speed",
             self.reference.speed,
@@ -345,5 +373,27 @@ impl MpcSettings {
             ">= 1",
         )?;
         check_range("cold_start_qp_tol", self.cold_start_qp_tol, self.cold_start_qp_tol > 0.0, "> 0")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lean_shift_puts_the_support_under_the_com() {
+        let mut rf = Reference { height: 0.2, ..Reference::default() };
+        assert_eq!(rf.lean_shift(0.5), 0.0);
+        rf.lean = 1.0;
+        // where the COM's gravity line c + s g_S(θ) meets the slope z = 0: x = −h g_x / g_z
+        let g = hrom::dynamics::gravity_in_slope_frame(9.81, 0.5);
+        assert!((rf.lean_shift(0.5) + 0.2 * g.x / g.z).abs() < 1e-12);
+        rf.lean = 0.5;
+        assert!((rf.lean_shift(0.5) + 0.1 * 0.5f64.tan()).abs() < 1e-12);
+        assert_eq!(rf.lean_shift(1.5), -Reference::MAX_LEAN_SHIFT);
+        assert_eq!(rf.lean_shift(core::f64::consts::FRAC_PI_2), 0.0);
+        assert_eq!(rf.lean_shift(2.0), 0.0);
+        let ps = ProblemSettings { reference: Reference { lean: 1.2, ..rf }, ..Default::default() };
+        assert!(ps.validate().unwrap_err().to_string().contains("reference.lean"));
     }
 }

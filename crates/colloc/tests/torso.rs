@@ -200,3 +200,63 @@ fn reach_and_torque_rows_stay_feasible_in_a_small_trust_region() {
         assert!(r.max_virtual_control <= 1e-8, "{what}: {r:?}");
     }
 }
+
+/// Stance lean (`Reference::lean`): the footholds move `h tan θ` down the slope, and the thrust-
+/// less plan's joint torques (its stance forces through the plant's knee-leg map) fall, because
+/// the legs stand plumb under the COM instead of carrying the pitching moment `m g sin θ h`.
+#[test]
+fn lean_moves_footholds_down_the_slope_and_unloads_the_joints() {
+    let p = Params::husky();
+    let (deg, height) = (30.0f64, 0.20);
+    let run = |lean: f64| {
+        let m = Model::new(p, deg.to_radians()).unwrap();
+        let mut ps = ProblemSettings {
+            formulation: Formulation::Torso,
+            thrust_max: 0.0,
+            mu: 0.85,
+            gait: colloc::GaitSchedule::walking_trot(),
+            ..ProblemSettings::default()
+        };
+        ps.reference.height = height;
+        ps.reference.lean = lean;
+        let mut pl = Planner::new(m, ps, ScpSettings::default()).unwrap();
+        let shift = ps.reference.lean_shift(deg.to_radians());
+        let hip = height + p.hip_offset[0].z;
+        let q0 = Vector3::new((-shift).atan2(hip), 0.0, shift.hypot(hip));
+        let x0 = standing_state(&q0, height);
+        let plan = pl.plan(0.0, &x0).unwrap();
+        // feet that landed inside the horizon, relative to their hip's projection (x of S)
+        let mut offsets = Vec::new();
+        let mut tau_max = 0.0f64;
+        for k in 0..plan.x.len() {
+            let com = layout::position(&plan.x[k]);
+            for leg in 0..4 {
+                if !plan.force_ok[k][leg] {
+                    continue;
+                }
+                let q = layout::leg_q(&plan.x[k], leg);
+                let map = colloc::torso::knee_torque_map(&p, &q) * layout::rotation(&plan.x[k]).transpose();
+                tau_max = tau_max.max((map * layout::grf(&plan.u[k], leg)).amax());
+                let foot = hrom::kinematics::foot_position(&p, &plan.x[k], leg);
+                offsets.push(foot.x - com.x - p.hip_offset[leg].x);
+            }
+        }
+        println!(
+            "lean {lean}: {:?}, foot − hip x in [{:.3}, {:.3}] m, max stance joint torque {tau_max:.2} N·m",
+            plan.report.status,
+            offsets.iter().cloned().fold(f64::INFINITY, f64::min),
+            offsets.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        );
+        assert!(plan.report.max_cone_use <= 1.0 + 1e-6, "{:?}", plan.report);
+        let mean = offsets.iter().sum::<f64>() / offsets.len() as f64;
+        (shift, mean, tau_max)
+    };
+    let (s0, mean0, tau0) = run(0.0);
+    let (s1, mean1, tau1) = run(1.0);
+    assert_eq!(s0, 0.0);
+    assert!((s1 + height * deg.to_radians().tan()).abs() < 1e-12, "shift {s1}");
+    // stance feet sit about the hip ± half a stride: the mean moves by the shift (stride 0.15 m/s
+    // over a period, 2 cm tolerance for the COM's motion within the horizon)
+    assert!((mean1 - mean0 - s1).abs() < 0.02, "mean foot offset {mean0} → {mean1}, shift {s1}");
+    assert!(tau1 < 0.7 * tau0, "leaned stance torque {tau1} N·m vs {tau0} N·m unleaned");
+}

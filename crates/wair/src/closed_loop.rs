@@ -320,6 +320,9 @@ fn simulate(
         seed: sc.seed,
         thrust: sc.thrust,
         mu: sc.mu,
+        mu_plan: sc.mu_plan,
+        lean: sc.lean,
+        reference_height_m: sc.mpc.problem.reference.height,
         gait: sc.gait.name().into(),
         mpc_formulation: match sc.mpc.problem.formulation {
             colloc::Formulation::Torso => "torso",

@@ -109,6 +109,12 @@ pub struct Scenario {
     pub mu_plan: f64,
     /// Thrusters on. Default true.
     pub thrust: bool,
+    /// Stance lean λ ∈ [0, 1] (–), see [`colloc::Reference::lean`]: footholds move down the slope
+    /// by `λ h tan θ` so that the stance legs stand plumb under the COM. Sets
+    /// `[mpc.problem.reference] lean`, and with λ > 0 the plant starts in that stance at the
+    /// reference height (unless `[plant.initial] leg` is set). What lets Husky climb without
+    /// thrust up to 40° (README, Thrusters off). Default 0 (the paper's stance under the hips).
+    pub lean: f64,
     /// Seed of the sensor noise (and of anything random). Default 0.
     pub seed: u64,
     /// MPC rate (Hz). Range [1, 1000], a divisor of the physics rate. Default 50.
@@ -145,6 +151,7 @@ impl Default for Scenario {
             mu: 1.0,
             mu_plan: 0.7,
             thrust: true,
+            lean: 0.0,
             seed: 0,
             mpc_rate_hz: 50.0,
             delay: true,
@@ -245,7 +252,20 @@ impl Scenario {
         p.mu = self.mu;
         p.robot = self.robot;
         p.noise.seed = self.seed;
+        if self.lean > 0.0 && p.initial.leg == PlantConfig::default().initial.leg {
+            p.initial.leg = self.leaned_stance(&p.robot.params());
+        }
         p
+    }
+
+    /// The HROM leg coordinates `(φ, γ, r)` of the leaned stance at the reference height: feet
+    /// `lean_shift` down the slope from under the hips.
+    fn leaned_stance(&self, params: &hrom::Params) -> [f64; 3] {
+        let mut rf = self.mpc.problem.reference;
+        rf.lean = self.lean;
+        let shift = rf.lean_shift(self.slope_deg.to_radians());
+        let hip_height = rf.height + params.hip_offset[0].z;
+        [(-shift).atan2(hip_height), 0.0, shift.hypot(hip_height)]
     }
 
     /// The MPC settings with the shared quantities filled in (`params` gives T_max).
@@ -257,6 +277,7 @@ impl Scenario {
         m.problem.gait = self.gait.schedule();
         m.problem.gait.swing_apex = apex;
         m.problem.reference.speed = self.speed_mps;
+        m.problem.reference.lean = self.lean;
         m
     }
 
@@ -268,6 +289,7 @@ impl Scenario {
         range("speed_mps", self.speed_mps, 0.0, 1.0, false)?;
         range("mu", self.mu, 0.0, 10.0, true)?;
         range("mu_plan", self.mu_plan, 0.0, 10.0, true)?;
+        range("lean", self.lean, 0.0, 1.0, false)?;
         range("mpc_rate_hz", self.mpc_rate_hz, 1.0, 1000.0, false)?;
         range("fall_tilt_deg", self.fall_tilt_deg, 0.0, 180.0, true)?;
         range("fall_slide_m", self.fall_slide_m, 0.0, 100.0, true)?;
@@ -301,6 +323,9 @@ impl Scenario {
         }
         if self.mpc.problem.reference.speed != m.problem.reference.speed {
             return conflict("mpc.problem.reference.speed", "speed_mps");
+        }
+        if self.mpc.problem.reference.lean != m.problem.reference.lean {
+            return conflict("mpc.problem.reference.lean", "lean");
         }
         // the schedule comes from `gait`; only the swing apex is free
         let g = self.mpc.problem.gait;
@@ -388,5 +413,40 @@ mod tests {
         let s = Scenario::from_toml("[mpc.problem]\njoint_torque_max = -1.0").unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("joint_torque_max"));
         Scenario::from_toml("[mpc.problem]\nformulation = \"full\"").unwrap().validate().unwrap();
+        let s = Scenario { lean: 1.5, ..Default::default() };
+        assert!(s.validate().unwrap_err().to_string().contains("lean"));
+        let s = Scenario::from_toml("[mpc.problem.reference]\nlean = 0.5").unwrap();
+        assert!(s.validate().unwrap_err().to_string().contains("mpc.problem.reference.lean"));
+    }
+
+    /// `lean` reaches the planner and starts the plant in the leaned stance: feet `λ h tan θ`
+    /// down the slope from under the hips, hip `h + z_hip` above them.
+    #[test]
+    fn lean_sets_footholds_and_start_posture() {
+        let mut s = Scenario { slope_deg: 30.0, lean: 1.0, ..Default::default() };
+        s.mpc.problem.reference.height = 0.20;
+        s.validate().unwrap();
+        let params = s.plant_config().robot.params();
+        assert_eq!(s.mpc_settings(&params).problem.reference.lean, 1.0);
+        let [phi, gamma, r] = s.plant_config().initial.leg;
+        let shift = 0.20 * 30f64.to_radians().tan();
+        let hip = 0.20 + params.hip_offset[0].z;
+        // φ > 0: foot behind the hip (hrom::kinematics::foot_from_hip)
+        assert!((r * phi.sin() - shift).abs() < 1e-12 && (r * phi.cos() - hip).abs() < 1e-12);
+        assert_eq!(gamma, 0.0);
+        // no lean, or an explicit start posture: the plant's own
+        assert_eq!(Scenario::default().plant_config().initial.leg, PlantConfig::default().initial.leg);
+        s.plant.initial.leg = [0.1, 0.0, 0.3];
+        assert_eq!(s.plant_config().initial.leg, [0.1, 0.0, 0.3]);
+    }
+
+    /// The shipped thrust-less recipe parses, validates and says what the README says.
+    #[test]
+    fn shipped_thrustless_config_is_valid() {
+        let s = Scenario::from_toml(include_str!("../../../configs/thrustless.toml")).unwrap();
+        s.validate().unwrap();
+        assert!(!s.thrust);
+        assert_eq!((s.gait, s.lean, s.mu_plan), (GaitKind::WalkingTrot, 1.0, 0.85));
+        assert_eq!(s.mpc.problem.reference.height, 0.20);
     }
 }

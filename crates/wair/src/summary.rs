@@ -61,6 +61,12 @@ pub struct Summary {
     pub thrust: bool,
     /// Plant friction μ.
     pub mu: f64,
+    /// Planning friction μ_plan.
+    pub mu_plan: f64,
+    /// Stance lean λ (–).
+    pub lean: f64,
+    /// The planner's COM height reference (m).
+    pub reference_height_m: f64,
     /// Gait name.
     pub gait: String,
     /// The MPC's transcription: `torso` (default) or `full` (the paper's).
