@@ -25,6 +25,10 @@ pub struct PlanArgs {
     /// Planning friction coefficient μ_plan.
     #[arg(long, default_value_t = 0.7)]
     mu: f64,
+    /// Stance lean λ ∈ [0, 1]: footholds `λ h tan θ` down the slope (`colloc::Reference::lean`);
+    /// the plan starts standing in that stance.
+    #[arg(long, default_value_t = 0.0)]
+    lean: f64,
     /// Transcription: `full` (the paper's, HROM with legs) or `torso` (legs condensed out by
     /// inverse kinematics; the MPC's default).
     #[arg(long, default_value = "full", value_parser = ["full", "torso"])]
@@ -57,9 +61,17 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.no_thrust {
         ps.thrust_max = 0.0;
     }
+    ps.reference.lean = a.lean;
     let mut planner =
         Planner::new(model, ps, ScpSettings::default()).map_err(|e| InputError(format!("planner: {e}")))?;
-    let q0 = Vector3::new(0.0, 0.0, params.nominal_leg_length);
+    // standing with the feet on the (leaned) footholds, hips at the nominal leg length
+    let shift = ps.reference.lean_shift(a.slope.to_radians());
+    let hip = params.nominal_leg_length;
+    let q0 = if shift == 0.0 {
+        Vector3::new(0.0, 0.0, hip)
+    } else {
+        Vector3::new((-shift).atan2(hip), 0.0, shift.hypot(hip))
+    };
     let x0 = layout::standing_state(&q0, params.nominal_height());
     let plan = planner.plan(0.0, &x0).context("planning")?;
     let r = &plan.report;

@@ -56,3 +56,23 @@ fn plan_rejects_zero_knots() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--knots"));
 }
+
+/// `--lean`: a thrust-less leaned plan at 30° converges; a lean outside [0, 1] exits 2 naming it.
+#[test]
+fn plan_lean_converges_without_thrust_and_rejects_bad_values() {
+    let out = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+        .args(["plan", "--slope", "30", "--no-thrust", "--lean", "1", "--formulation", "torso", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "converged", "{v}");
+    assert!(v["max_cone_use"].as_f64().unwrap() <= 1.0 + 1e-6, "{v}");
+    let bad = Command::new(env!("CARGO_BIN_EXE_wair-cli")).args(["plan", "--lean", "1.5"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("lean"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}
