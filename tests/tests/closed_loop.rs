@@ -29,14 +29,25 @@ fn row(s: &Summary) -> String {
 }
 
 /// The paper's slopes: Husky climbs 2 m at 0, 10, 20, 30 and 45° without falling, inside the
-/// friction cone, with at most 1 cm slip per stance; thrust share rises with slope.
+/// friction cone, with at most 1 cm slip per stance; thrust share rises with slope — with the
+/// default (leaned) stance.
 #[test]
 fn climbs_the_papers_slopes() {
+    assert_climbs_the_papers_slopes(Scenario::default().lean);
+}
+
+/// The same in the paper's own stance (feet under the hips, `lean = 0`).
+#[test]
+fn climbs_the_papers_slopes_in_the_papers_stance() {
+    assert_climbs_the_papers_slopes(0.0);
+}
+
+fn assert_climbs_the_papers_slopes(lean: f64) {
     let slopes = [0.0, 10.0, 20.0, 30.0, 45.0];
     let summaries: Vec<Summary> = std::thread::scope(|sc| {
         let handles: Vec<_> = slopes
             .iter()
-            .map(|&slope| sc.spawn(move || run(Scenario { slope_deg: slope, ..Default::default() })))
+            .map(|&slope| sc.spawn(move || run(Scenario { slope_deg: slope, lean, ..Default::default() })))
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
@@ -61,11 +72,13 @@ fn climbs_the_papers_slopes() {
     }
 }
 
+/// Thrusters off in the paper's stance (`lean = 0`; the leaned recipe is [`leaned`]).
 fn thrust_off(slope_deg: f64, gait: wair::GaitKind) -> Summary {
     let s = run(Scenario {
         slope_deg,
         gait,
         thrust: false,
+        lean: 0.0,
         distance_m: 0.5,
         duration_s: 8.0,
         ..Default::default()
@@ -75,17 +88,28 @@ fn thrust_off(slope_deg: f64, gait: wair::GaitKind) -> Summary {
 }
 
 /// Thrusters off beyond atan(μ) = 45°: the run fails detectably (a fall or more than 1 cm slip),
-/// for every gait — and ends in a summary, not an error (the crawl's plan once asked for a leg
+/// for every gait and both stances — and ends in a summary, not an error (the crawl's plan once asked for a leg
 /// beyond the thigh + shin reach there and aborted the run).
 #[test]
 fn thrusters_off_steep_slope_fails() {
     for gait in wair::GaitKind::ALL {
-        let steep = thrust_off(50.0, gait);
-        assert!(
-            steep.fell || steep.max_slip_m > 0.01,
-            "50° {} without thrust neither fell nor slipped",
-            gait.name()
-        );
+        let paper = thrust_off(50.0, gait);
+        let leaned = run(Scenario {
+            slope_deg: 50.0,
+            gait,
+            thrust: false,
+            distance_m: 0.5,
+            duration_s: 8.0,
+            ..Default::default()
+        });
+        println!("{} (leaned)", row(&leaned));
+        for (stance, steep) in [("paper", paper), ("leaned", leaned)] {
+            assert!(
+                steep.fell || steep.max_slip_m > 0.01,
+                "50° {} ({stance} stance) without thrust neither fell nor slipped",
+                gait.name()
+            );
+        }
     }
 }
 
@@ -120,6 +144,7 @@ fn thrusters_off_crouched_walking_trot_climbs_25_degrees() {
         slope_deg: 25.0,
         gait: wair::GaitKind::WalkingTrot,
         thrust: false,
+        lean: 0.0,
         distance_m: 0.5,
         duration_s: 8.0,
         ..Default::default()

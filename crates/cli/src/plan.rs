@@ -64,15 +64,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
     ps.reference.lean = a.lean;
     let mut planner =
         Planner::new(model, ps, ScpSettings::default()).map_err(|e| InputError(format!("planner: {e}")))?;
-    // standing with the feet on the (leaned) footholds, hips at the nominal leg length
-    let shift = ps.reference.lean_shift(a.slope.to_radians());
-    let hip = params.nominal_leg_length;
-    let q0 = if shift == 0.0 {
-        Vector3::new(0.0, 0.0, hip)
+    // standing still: legs straight down at the nominal length, or on the leaned footholds at
+    // the reference height
+    let x0 = if a.lean == 0.0 {
+        layout::standing_state(&Vector3::new(0.0, 0.0, params.nominal_leg_length), params.nominal_height())
     } else {
-        Vector3::new((-shift).atan2(hip), 0.0, shift.hypot(hip))
+        let q0 = ps.reference.leaned_posture(a.slope.to_radians(), &params);
+        layout::standing_state(&Vector3::from(q0), ps.reference.height)
     };
-    let x0 = layout::standing_state(&q0, params.nominal_height());
     let plan = planner.plan(0.0, &x0).context("planning")?;
     let r = &plan.report;
     if let Some(path) = &a.out {

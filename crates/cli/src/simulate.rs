@@ -278,9 +278,10 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     Ok(())
 }
 
-const COLUMNS: [&str; 13] = [
+const COLUMNS: [&str; 17] = [
     "slope_deg",
     "climbed_m",
+    "mean_speed_mps",
     "fell",
     "max_cone_use",
     "p99_cone_use",
@@ -292,12 +293,16 @@ const COLUMNS: [&str; 13] = [
     "mpc_ms_p50",
     "mpc_ms_p99",
     "real_time_factor",
+    "thrust",
+    "mu_plan",
+    "lean",
 ];
 
 fn row(s: &Summary) -> [String; COLUMNS.len()] {
     [
         format!("{}", s.slope_deg),
         format!("{:.3}", s.climbed_m),
+        format!("{:.3}", s.mean_speed_mps),
         if s.fell { format!("yes: {}", s.fall_reason) } else { "no".into() },
         format!("{:.3}", s.max_cone_use),
         format!("{:.3}", s.p99_cone_use),
@@ -309,6 +314,9 @@ fn row(s: &Summary) -> [String; COLUMNS.len()] {
         format!("{:.2}", s.mpc_ms_p50),
         format!("{:.2}", s.mpc_ms_p99),
         format!("{:.2}", s.real_time_factor),
+        if s.thrust { "on".into() } else { "off".into() },
+        format!("{}", s.mu_plan),
+        format!("{}", s.lean),
     ]
 }
 

@@ -2,8 +2,9 @@
 //! max |joint torque| that holds Husky still, found as one SOCP (Clarabel) per stance geometry —
 //! GRF `f_i` with `Σ f_i = −m g_S`, `Σ (c_i − p) × f_i = 0`, `‖f_t,i‖ ≤ μ f_n,i`, and
 //! `|T_i f_i|_j ≤ t` with `T_i` the plant's knee-leg torque map ([`colloc::torso::knee_torque_map`]),
-//! minimising t. Reported for the paper's stance (feet under the hips), the leaned stance of
-//! `Reference::lean` and the best of a grid of heights and fore/aft foot offsets.
+//! minimising t. Reported for the paper's stance (feet under the hips), the same crouched, the
+//! leaned stance of `Reference::lean` and the best of a grid of heights and fore/aft foot offsets
+//! (the grid's optimum often sits on its edge: a bound, not the true minimum).
 //!
 //! `cargo run --release -p colloc --example static_limits [mu]`
 #![allow(non_snake_case)]
@@ -99,12 +100,13 @@ fn main() {
     let mu: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1.0);
     let show = |t: Option<f64>| t.map_or("infeasible".to_string(), |t| format!("{t:5.2} N·m"));
     println!("thrust-less 4-foot stance, mu = {mu}: min over GRF of max |joint torque|");
-    println!("slope | paper stance (h 0.2585, feet under hips) | leaned (h 0.20, lean 1) | best of grid (h, front, hind)");
+    println!("slope | feet under hips, h 0.2585 (paper) | under hips, h 0.20 | leaned, h 0.20 (lean 1) | best of grid (h, front, hind)");
     for deg in [0.0, 10.0, 20.0, 25.0, 30.0, 35.0, 40.0f64] {
         let th = deg.to_radians();
         let paper = min_max_torque(&p, th, mu, Stance { height: 0.2585, front: 0.0, hind: 0.0 });
+        let crouched = min_max_torque(&p, th, mu, Stance { height: 0.20, front: 0.0, hind: 0.0 });
         let rf = Reference { height: 0.20, lean: 1.0, ..Reference::default() };
-        let shift = rf.lean_shift(th);
+        let shift = rf.lean_shift(th, &p);
         let leaned = min_max_torque(&p, th, mu, Stance { height: 0.20, front: shift, hind: shift });
         let mut best: Option<(f64, Stance)> = None;
         for hi in 0..8 {
@@ -126,6 +128,6 @@ fn main() {
         let grid = best.map_or("infeasible".into(), |(t, s)| {
             format!("{t:5.2} N·m ({:.2}, {:+.3}, {:+.3})", s.height, s.front, s.hind)
         });
-        println!("{deg:4.0}° | {} | {} | {grid}", show(paper), show(leaned));
+        println!("{deg:4.0}° | {} | {} | {} | {grid}", show(paper), show(crouched), show(leaned));
     }
 }

@@ -28,7 +28,7 @@ impl Problem {
         let p0 = layout::position(x0);
         let rf = self.ps.reference;
         let v = rf.speed;
-        let shift = rf.lean_shift(self.model.slope());
+        let shift = rf.lean_shift(self.model.slope(), &p);
         let landing = |leg: usize, t_td: f64| -> Vector3<f64> {
             let tc = t_td + 0.5 * g.stance_duration(leg) - t0;
             let lh = p.hip_offset[leg];
@@ -68,9 +68,7 @@ impl Problem {
         // reference states
         for k in 0..n {
             let mut xr = State::zeros();
-            // φ > 0 puts the foot behind the hip: lean with the footholds
-            let phi_lean = (-shift).atan2(rf.height + p.hip_offset[0].z);
-            let q = Vector3::new(rf.posture[0] + phi_lean, rf.posture[1], rf.posture[2]);
+            let q = Vector3::from(rf.leaned_posture(self.model.slope(), &p));
             for leg in 0..N_LEGS {
                 layout::set_leg_q(&mut xr, leg, &q);
             }

@@ -64,27 +64,50 @@ pub struct Reference {
     pub height: f64,
     /// Nominal leg posture (φ rad, γ rad, r m). Default (0, 0, 0.30).
     pub posture: [f64; 3],
-    /// Stance lean λ ∈ [0, 1] (–): footholds move down the slope by `λ h tan θ` (at most
-    /// [`Reference::MAX_LEAN_SHIFT`]), so that at λ = 1 the support centre lies on the COM's
-    /// gravity line and the stance legs stand plumb. Without it (λ = 0, the paper's stance under
-    /// the hips) the slope-parallel weight `m g sin θ` pitches the body about the feet with lever
-    /// `h`, and the hind feet and joints carry the difference; thrust takes it in the paper.
-    /// The posture reference's φ leans with the feet. Default 0.
+    /// Stance lean λ ∈ [0, 1] (–): footholds move down the slope by `λ h tan θ` (limited by the
+    /// legs' reach, see [`Reference::lean_shift`]), the down-slope offset of the COM's gravity
+    /// line, so that at λ = 1 the support centre sits on that line (up to the hips' 2 cm fore/aft
+    /// asymmetry about the COM) and the stance legs lean towards plumb. Without it (λ = 0, the
+    /// paper's stance under the hips) the slope-parallel weight `m g sin θ` pitches the body about
+    /// the feet with lever `h`, and the hind feet and joints carry the difference; thrust takes it
+    /// in the paper. The posture reference (φ, r) leans with the feet. Default 0.
     pub lean: f64,
 }
 
 impl Reference {
     /// Largest down-slope foothold shift of [`Reference::lean`] (m).
     pub const MAX_LEAN_SHIFT: f64 = 0.2;
+    /// Share of the leg's length limit `r_max` that a leaned stance leg may use (–): the rest is
+    /// left for the stride and the body's motion.
+    pub const LEAN_REACH: f64 = 0.9;
 
-    /// Down-slope foothold shift on a slope of `slope_rad` (m, ≤ 0 along x of S): `−λ h tan θ`,
-    /// clamped to [`Reference::MAX_LEAN_SHIFT`]; 0 on walls and overhangs (θ ≥ 90°), where no
-    /// support lies under the COM.
-    pub fn lean_shift(&self, slope_rad: f64) -> f64 {
-        if self.lean == 0.0 || slope_rad >= core::f64::consts::FRAC_PI_2 {
+    /// Down-slope foothold shift on a slope of `slope_rad` for a robot of `params` (m, ≤ 0 along
+    /// x of S): `−λ h tan θ`, limited to [`Reference::MAX_LEAN_SHIFT`] and to what keeps a leaned
+    /// leg within [`Reference::LEAN_REACH`] of `r_max` at the hip height `h + z_hip`. Continuous
+    /// in θ: from where the limit applies up to walls and overhangs (θ ≥ 90°, where no support
+    /// lies under the COM) the shift stays at the limit.
+    pub fn lean_shift(&self, slope_rad: f64, params: &hrom::Params) -> f64 {
+        if self.lean == 0.0 {
             return 0.0;
         }
-        -(self.lean * self.height * slope_rad.tan()).min(Self::MAX_LEAN_SHIFT)
+        let hip = self.height + params.hip_offset[0].z;
+        let reach = Self::LEAN_REACH * params.limits.r[1];
+        let limit = Self::MAX_LEAN_SHIFT.min((reach * reach - hip * hip).max(0.0).sqrt());
+        if slope_rad >= core::f64::consts::FRAC_PI_2 {
+            return -limit;
+        }
+        -(self.lean * self.height * slope_rad.tan()).min(limit)
+    }
+
+    /// The HROM leg coordinates `(φ, γ, r)` of a stance leg on its leaned foothold, hip at
+    /// `h + z_hip` above the slope (φ > 0: foot behind the hip); `posture` when λ = 0.
+    pub fn leaned_posture(&self, slope_rad: f64, params: &hrom::Params) -> [f64; 3] {
+        let shift = self.lean_shift(slope_rad, params);
+        if shift == 0.0 {
+            return self.posture;
+        }
+        let hip = self.height + params.hip_offset[0].z;
+        [(-shift).atan2(hip), self.posture[1], shift.hypot(hip)]
     }
 }
 
@@ -382,17 +405,37 @@ mod tests {
 
     #[test]
     fn lean_shift_puts_the_support_under_the_com() {
+        let p = hrom::Params::husky();
         let mut rf = Reference { height: 0.2, ..Reference::default() };
-        assert_eq!(rf.lean_shift(0.5), 0.0);
+        assert_eq!(rf.lean_shift(0.5, &p), 0.0);
+        assert_eq!(rf.leaned_posture(0.5, &p), rf.posture);
         rf.lean = 1.0;
         // where the COM's gravity line c + s g_S(θ) meets the slope z = 0: x = −h g_x / g_z
         let g = hrom::dynamics::gravity_in_slope_frame(9.81, 0.5);
-        assert!((rf.lean_shift(0.5) + 0.2 * g.x / g.z).abs() < 1e-12);
+        assert!((rf.lean_shift(0.5, &p) + 0.2 * g.x / g.z).abs() < 1e-12);
+        // the leaned posture puts the foot there: −r sin φ = shift, r cos φ = hip height
+        let [phi, _, r] = rf.leaned_posture(0.5, &p);
+        let hip = 0.2 + p.hip_offset[0].z;
+        assert!(
+            (-r * phi.sin() - rf.lean_shift(0.5, &p)).abs() < 1e-12 && (r * phi.cos() - hip).abs() < 1e-12
+        );
         rf.lean = 0.5;
-        assert!((rf.lean_shift(0.5) + 0.1 * 0.5f64.tan()).abs() < 1e-12);
-        assert_eq!(rf.lean_shift(1.5), -Reference::MAX_LEAN_SHIFT);
-        assert_eq!(rf.lean_shift(core::f64::consts::FRAC_PI_2), 0.0);
-        assert_eq!(rf.lean_shift(2.0), 0.0);
+        assert!((rf.lean_shift(0.5, &p) + 0.1 * 0.5f64.tan()).abs() < 1e-12);
+        // limits: 0.2 m at this height; reach at the default height (hip 0.30 m, r ≤ 0.9·0.38)
+        rf.lean = 1.0;
+        assert_eq!(rf.lean_shift(1.5, &p), -Reference::MAX_LEAN_SHIFT);
+        let tall = Reference { lean: 1.0, ..Reference::default() };
+        let reach = (0.342f64.powi(2) - (0.2585 + p.hip_offset[0].z).powi(2)).sqrt();
+        assert!((tall.lean_shift(1.2, &p) + reach).abs() < 1e-12, "{}", tall.lean_shift(1.2, &p));
+        let [_, _, r] = tall.leaned_posture(1.2, &p);
+        assert!((r - 0.342).abs() < 1e-12);
+        // continuous into walls and overhangs
+        assert_eq!(rf.lean_shift(core::f64::consts::FRAC_PI_2, &p), -Reference::MAX_LEAN_SHIFT);
+        assert_eq!(rf.lean_shift(2.0, &p), -Reference::MAX_LEAN_SHIFT);
+        assert!(
+            (rf.lean_shift(core::f64::consts::FRAC_PI_2 - 1e-9, &p) + Reference::MAX_LEAN_SHIFT).abs()
+                < 1e-12
+        );
         let ps = ProblemSettings { reference: Reference { lean: 1.2, ..rf }, ..Default::default() };
         assert!(ps.validate().unwrap_err().to_string().contains("reference.lean"));
     }

@@ -220,10 +220,8 @@ fn lean_moves_footholds_down_the_slope_and_unloads_the_joints() {
         ps.reference.height = height;
         ps.reference.lean = lean;
         let mut pl = Planner::new(m, ps, ScpSettings::default()).unwrap();
-        let shift = ps.reference.lean_shift(deg.to_radians());
-        let hip = height + p.hip_offset[0].z;
-        let q0 = Vector3::new((-shift).atan2(hip), 0.0, shift.hypot(hip));
-        let x0 = standing_state(&q0, height);
+        let shift = ps.reference.lean_shift(deg.to_radians(), &p);
+        let x0 = standing_state(&Vector3::from(ps.reference.leaned_posture(deg.to_radians(), &p)), height);
         let plan = pl.plan(0.0, &x0).unwrap();
         // feet that landed inside the horizon, relative to their hip's projection (x of S)
         let mut offsets = Vec::new();
@@ -247,6 +245,7 @@ fn lean_moves_footholds_down_the_slope_and_unloads_the_joints() {
             offsets.iter().cloned().fold(f64::INFINITY, f64::min),
             offsets.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         );
+        assert_eq!(plan.report.status, ScpStatus::Converged, "lean {lean}: {:?}", plan.report);
         assert!(plan.report.max_cone_use <= 1.0 + 1e-6, "{:?}", plan.report);
         let mean = offsets.iter().sum::<f64>() / offsets.len() as f64;
         (shift, mean, tau_max)

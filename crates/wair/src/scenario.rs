@@ -110,10 +110,12 @@ pub struct Scenario {
     /// Thrusters on. Default true.
     pub thrust: bool,
     /// Stance lean λ ∈ [0, 1] (–), see [`colloc::Reference::lean`]: footholds move down the slope
-    /// by `λ h tan θ` so that the stance legs stand plumb under the COM. Sets
+    /// by `λ h tan θ` (limited by the legs' reach), under the COM's gravity line. Sets
     /// `[mpc.problem.reference] lean`, and with λ > 0 the plant starts in that stance at the
-    /// reference height (unless `[plant.initial] leg` is set). What lets Husky climb without
-    /// thrust up to 40° (README, Thrusters off). Default 0 (the paper's stance under the hips).
+    /// reference height (unless `[plant.initial] leg` is set to anything but its default).
+    /// Measured (README, Results): with thrust it needs less thrust, keeps the joints off their
+    /// limit and the feet off the friction limit on every slope; without thrust it is what climbs
+    /// to 38–40°. Default 1; 0 is the paper's stance (feet under the hips).
     pub lean: f64,
     /// Seed of the sensor noise (and of anything random). Default 0.
     pub seed: u64,
@@ -151,7 +153,7 @@ impl Default for Scenario {
             mu: 1.0,
             mu_plan: 0.7,
             thrust: true,
-            lean: 0.0,
+            lean: 1.0,
             seed: 0,
             mpc_rate_hz: 50.0,
             delay: true,
@@ -258,14 +260,13 @@ impl Scenario {
         p
     }
 
-    /// The HROM leg coordinates `(φ, γ, r)` of the leaned stance at the reference height: feet
-    /// `lean_shift` down the slope from under the hips.
+    /// The HROM leg coordinates `(φ, γ, r)` of the leaned stance at the reference height
+    /// ([`colloc::Reference::leaned_posture`]).
     fn leaned_stance(&self, params: &hrom::Params) -> [f64; 3] {
         let mut rf = self.mpc.problem.reference;
         rf.lean = self.lean;
-        let shift = rf.lean_shift(self.slope_deg.to_radians());
-        let hip_height = rf.height + params.hip_offset[0].z;
-        [(-shift).atan2(hip_height), 0.0, shift.hypot(hip_height)]
+        let [phi, _, r] = rf.leaned_posture(self.slope_deg.to_radians(), params);
+        [phi, 0.0, r]
     }
 
     /// The MPC settings with the shared quantities filled in (`params` gives T_max).
@@ -334,6 +335,8 @@ impl Scenario {
         if !same(m.problem.gait) && !same(self.gait.schedule()) {
             return conflict("mpc.problem.gait (period, duty, phase_offset)", "gait");
         }
+        // the MPC's settings first: with a lean, the plant's start posture derives from them
+        self.mpc_settings(&self.robot.params()).validate().map_err(RunError::Mpc)?;
         let plant = self.plant_config();
         plant.validate().map_err(RunError::Plant)?;
         let rate = 1.0 / plant.dt;
@@ -344,7 +347,6 @@ impl Scenario {
                 self.mpc_rate_hz
             )));
         }
-        self.mpc_settings(&plant.robot.params()).validate().map_err(RunError::Mpc)?;
         self.leg_control.validate().map_err(RunError::Plant)?;
         Ok(())
     }
@@ -417,6 +419,9 @@ mod tests {
         assert!(s.validate().unwrap_err().to_string().contains("lean"));
         let s = Scenario::from_toml("[mpc.problem.reference]\nlean = 0.5").unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("mpc.problem.reference.lean"));
+        // with a lean, a bad reference height is named as such, not as the start posture it feeds
+        let s = Scenario::from_toml("lean = 1.0\n[mpc.problem.reference]\nheight = -0.1").unwrap();
+        assert!(s.validate().unwrap_err().to_string().contains("reference.height"));
     }
 
     /// `lean` reaches the planner and starts the plant in the leaned stance: feet `λ h tan θ`
@@ -435,7 +440,8 @@ mod tests {
         assert!((r * phi.sin() - shift).abs() < 1e-12 && (r * phi.cos() - hip).abs() < 1e-12);
         assert_eq!(gamma, 0.0);
         // no lean, or an explicit start posture: the plant's own
-        assert_eq!(Scenario::default().plant_config().initial.leg, PlantConfig::default().initial.leg);
+        let paper = Scenario { lean: 0.0, ..Default::default() };
+        assert_eq!(paper.plant_config().initial.leg, PlantConfig::default().initial.leg);
         s.plant.initial.leg = [0.1, 0.0, 0.3];
         assert_eq!(s.plant_config().initial.leg, [0.1, 0.0, 0.3]);
     }
