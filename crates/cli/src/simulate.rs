@@ -33,8 +33,8 @@ pub struct ScenarioFlags {
     /// Planning friction coefficient μ_plan.
     #[arg(long)]
     mu_plan: Option<f64>,
-    /// Stance lean λ ∈ [0, 1]: footholds down the slope, legs plumb under the COM (thrust-less
-    /// climbing)
+    /// Stance lean λ ∈ [0, 1] (default 1): footholds `λ h tan θ` down the slope, under the COM's
+    /// gravity line; 0 is the paper's stance (feet under the hips)
     #[arg(long)]
     lean: Option<f64>,
     /// Thrusters off.
