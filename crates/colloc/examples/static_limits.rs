@@ -1,7 +1,7 @@
 //! Static joint-torque limit of a thrust-less four-foot stance on a slope: the smallest possible
 //! max |joint torque| that holds Husky still, found as one SOCP (Clarabel) per stance geometry —
 //! GRF `f_i` with `Σ f_i = −m g_S`, `Σ (c_i − p) × f_i = 0`, `‖f_t,i‖ ≤ μ f_n,i`, and
-//! `|T_i f_i|_j ≤ t` with `T_i` the plant's knee-leg torque map ([`colloc::torso::knee_torque_map`]),
+//! `|T_i f_i|_j ≤ t` with `T_i` the plant's knee-leg torque map ([`hrom::kinematics::KneeLeg::torque_map`]),
 //! minimising t. Reported for the paper's stance (feet under the hips), the same crouched, the
 //! leaned stance of `Reference::lean` and the best of a grid of heights and fore/aft foot offsets
 //! (the grid's optimum often sits on its edge: a bound, not the true minimum).
@@ -13,9 +13,9 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus,
     ZeroConeT,
 };
-use colloc::torso::knee_torque_map;
 use colloc::Reference;
 use hrom::kinematics::leg_ik_from_hip;
+use hrom::kinematics::KneeLeg;
 use hrom::so3::skew;
 use hrom::Params;
 use nalgebra::Vector3;
@@ -51,7 +51,7 @@ fn min_max_torque(p: &Params, theta: f64, mu: f64, st: Stance) -> Option<f64> {
         let dx = if i < 2 { st.front } else { st.hind };
         let c = Vector3::new(hip.x + dx, hip.y, 0.0);
         let q = leg_ik_from_hip(&(c - hip), &p.limits).ok()?;
-        feet.push((skew(&(c - com)), knee_torque_map(p, &q)));
+        feet.push((skew(&(c - com)), KneeLeg::from_params(p).torque_map(&q)));
     }
     // zero cone: force and moment balance
     for a in 0..3 {

@@ -6,7 +6,7 @@
 //! * zero cone: initial torso state (12), linearised torso defects (12 per interval, with virtual
 //!   control), terminal body velocity (3, coefficients zero when off);
 //! * nonnegative cone: ν⁺, ν⁻ ≥ 0; trust-region box `±δ_i/(r σ_i) ≤ 1`; normal-force bound;
-//!   optional joint-torque bounds `±(T_i Rᵀ u_g,i)_j ≤ τ_max` ([`crate::torso::knee_torque_map`]
+//!   optional joint-torque bounds `±(T_i Rᵀ u_g,i)_j ≤ τ_max` ([`hrom::kinematics::KneeLeg::torque_map`]
 //!   at the iterate's leg posture); the leg *reach row* per foot and knot k ≥ 1: the leg length
 //!   `‖p_hip,i − c_i‖ ≤ r_max` linearised at the iterate, `n̂ᵀ (p̄_hip,i − c_i + δp − R̄ [b_i]× δθ)
 //!   ≤ ρ` with `n̂` the iterate's hip-to-foot direction (exact to first order; as a second-order
@@ -25,11 +25,11 @@
 use crate::masks::{torso_interval_masks, write_masked, IntervalMasks};
 use crate::problem::{read_virtual_control, Merit, Problem};
 use crate::torso::{
-    interval_defect, knee_torque_map, mid_contacts, torso_input, torso_state, TInput, TKnot, TState,
-    TorsoInterval, TorsoKnot, TorsoModel, TT, TU, T_OFF, U_OFF,
+    interval_defect, mid_contacts, torso_input, torso_state, TInput, TKnot, TState, TorsoInterval, TorsoKnot,
+    TorsoModel, TT, TU, T_OFF, U_OFF,
 };
 use crate::transcription::{retract, tangent_error, NT};
-use hrom::kinematics::{foot_position, leg_ik_from_hip_clamped, leg_rates_from_hip_velocity};
+use hrom::kinematics::{foot_position, leg_ik_from_hip_clamped, leg_rates_from_hip_velocity, KneeLeg};
 use hrom::layout;
 use hrom::so3::skew;
 use hrom::{Input, Params, State, N_LEGS};
@@ -381,7 +381,7 @@ impl Problem {
                 let rt = layout::rotation(&self.x[k]).transpose();
                 for leg in 0..N_LEGS {
                     let on = self.force_ok[k][leg];
-                    let map = knee_torque_map(p, &layout::leg_q(&self.x[k], leg)) * rt;
+                    let map = KneeLeg::from_params(p).torque_map(&layout::leg_q(&self.x[k], leg)) * rt;
                     let tau = map * layout::grf(&self.u[k], leg);
                     let base = 6 * (N_LEGS * k + leg);
                     for j in 0..3 {

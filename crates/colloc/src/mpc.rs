@@ -50,6 +50,19 @@ impl Mpc {
         &self.settings
     }
 
+    /// Plans on a slope of `slope_rad` (rad, [0, π]) from the next tick on: the closed loop's
+    /// estimate θ̂ of the ground it stands on (the plan's frame is the estimated slope frame Ŝ).
+    /// Changes values only (gravity, the lean shift), never a QP structure; the warm start keeps
+    /// the previous plan. Errors (and keeps the old slope) for an angle outside [0, π].
+    pub fn set_slope(&mut self, slope_rad: f64) -> Result<(), CollocError> {
+        self.problem.set_slope(slope_rad)
+    }
+
+    /// The slope the MPC plans on (rad).
+    pub fn slope(&self) -> f64 {
+        self.problem.model.slope()
+    }
+
     /// Forgets the previous plan (the next tick cold-starts).
     pub fn reset(&mut self) {
         self.has_prev = false;

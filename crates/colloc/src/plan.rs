@@ -1,7 +1,6 @@
 //! Plans (knots + interpolation) and their reports.
 
 use hrom::layout;
-use hrom::so3::orthonormalize;
 use hrom::{Input, State, N_LEGS};
 use nalgebra::Vector3;
 
@@ -168,40 +167,12 @@ impl Plan {
         self.t[self.t.len() - 1]
     }
 
-    /// Interval index and local fraction for time `t` (clamped to the horizon).
-    fn locate(&self, t: f64) -> (usize, f64) {
-        let n = self.t.len();
-        if n < 2 || t <= self.t[0] {
-            return (0, 0.0);
-        }
-        if t >= self.t[n - 1] {
-            return (n - 2, 1.0);
-        }
-        let mut k = match self.t.binary_search_by(|a| a.total_cmp(&t)) {
-            Ok(i) => i,
-            Err(i) => i - 1,
-        };
-        if k >= n - 1 {
-            k = n - 2;
-        }
-        let h = self.t[k + 1] - self.t[k];
-        (k, ((t - self.t[k]) / h).clamp(0.0, 1.0))
-    }
-
-    /// Samples the plan at `t` (clamped to the horizon) into `out`. No allocation.
+    /// Samples the plan at `t` (clamped to its horizon) into `out` ([`hrom::interp`]: cubic
+    /// Hermite state with R re-orthonormalised, linear input). No allocation.
     pub fn sample(&self, t: f64, out: &mut PlanSample) {
-        let (k, s) = self.locate(t);
-        let h = self.t[k + 1] - self.t[k];
-        let (s2, s3) = (s * s, s * s * s);
-        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let h10 = s3 - 2.0 * s2 + s;
-        let h01 = -2.0 * s3 + 3.0 * s2;
-        let h11 = s3 - s2;
-        out.x =
-            self.x[k] * h00 + self.xdot[k] * (h10 * h) + self.x[k + 1] * h01 + self.xdot[k + 1] * (h11 * h);
-        let r = orthonormalize(&layout::rotation(&out.x));
-        layout::set_rotation(&mut out.x, &r);
-        out.u = self.u[k] * (1.0 - s) + self.u[k + 1] * s;
+        let (k, s) = hrom::interp::locate(&self.t, t);
+        let knot = |i: usize| hrom::interp::Knot { x: &self.x[i], xdot: &self.xdot[i], u: &self.u[i] };
+        hrom::interp::sample(knot(k), knot(k + 1), self.t[k + 1] - self.t[k], s, &mut out.x, &mut out.u);
         out.stance = self.stance[k];
     }
 

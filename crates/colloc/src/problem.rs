@@ -308,6 +308,20 @@ impl Problem {
         Ok(p)
     }
 
+    /// Moves the problem onto a slope of `slope_rad` (rad, [0, π]): gravity `g_S(θ)` of the
+    /// dynamics and the slope-dependent references (lean shift). Values only — no QP structure
+    /// depends on the slope, so nothing is rebuilt; the same angle twice is a no-op.
+    pub(crate) fn set_slope(&mut self, slope_rad: f64) -> Result<(), CollocError> {
+        if slope_rad.to_bits() == self.model.slope().to_bits() {
+            return Ok(());
+        }
+        self.model = Model::new(self.model.params, slope_rad)?;
+        if let Some(ws) = self.torso.as_mut() {
+            ws.model = crate::torso::TorsoModel::new(&self.model);
+        }
+        Ok(())
+    }
+
     fn set_weights(&mut self) {
         let w = &self.ps.weights;
         let mut q = [0.0; NT];

@@ -161,7 +161,7 @@ pub struct ProblemSettings {
     pub formulation: Formulation,
     /// Bound on the plant's joint torques that the stance forces need, `|J_pᵀ Rᵀ u_g,i| ≤ τ_max`
     /// per joint (N·m, linearised about the iterate's leg posture; see
-    /// [`crate::torso::knee_torque_map`]). The plant applies more than this share: its stance
+    /// [`hrom::kinematics::KneeLeg::torque_map`]). The plant applies more than this share: its stance
     /// feed-forward maps the force at the ball's contact point (15 mm below the foot centre,
     /// ≈ 0.3–0.5 N·m more on slopes) and adds PD and gravity compensation — leave a margin to
     /// the motor limit. Torso transcription only; 0 (default) leaves it out.

@@ -337,25 +337,6 @@ impl TorsoInterval {
     }
 }
 
-/// Joint-torque map of the plant's knee leg at HROM leg coordinates `q = (φ, γ, r)`: the 3×3
-/// `T` with `τ = T F` for a foot force `F` (body frame, N) → torques on the plant's (frontal hip,
-/// sagittal hip, knee) (N·m), i.e. `T = J_pᵀ` of the thigh/shin leg (`params.thigh_length`,
-/// `shin_length`; knee bent backwards, as the plant's `LegGeometry::hrom_to_joints`). With
-/// `q(θ)`: `γ = θ_f`, `φ = θ_s + β(θ_k)`, `r² = l1² + l2² + 2 l1 l2 cos θ_k`, it is
-/// `T = (∂q/∂θ)ᵀ D(q)ᵀ` with HROM's foot Jacobian `D` — no plant code needed.
-pub fn knee_torque_map(p: &hrom::Params, q: &Vector3<f64>) -> Matrix3<f64> {
-    let (l1, l2) = (p.thigh_length, p.shin_length);
-    let r = q.z.clamp((l1 - l2).abs() + 1e-6, l1 + l2 - 1e-6);
-    let c = ((r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
-    // knee angle θ_k = −acos(c) (bent backwards): sin θ_k = −√(1 − c²)
-    let s = -(1.0 - c * c).sqrt();
-    let dbeta = (l1 * l2 * c + l2 * l2) / (r * r);
-    let dr = -l1 * l2 * s / r;
-    // rows q = (φ, γ, r), columns θ = (frontal, sagittal, knee)
-    let dq = Matrix3::new(0.0, 1.0, dbeta, 1.0, 0.0, 0.0, 0.0, 0.0, dr);
-    dq.transpose() * hrom::kinematics::foot_from_hip_jacobian(q).transpose()
-}
-
 /// `x ⊕ δ` on the torso: vector parts add, `R ← R exp([δθ]×)`.
 pub fn retract(x: &TState, dx: &[f64]) -> TState {
     let mut y = *x;

@@ -127,7 +127,8 @@ fn max_stance_torque(plan: &Plan) -> f64 {
         let rt = layout::rotation(&plan.x[k]).transpose();
         for leg in 0..4 {
             if plan.force_ok[k][leg] {
-                let map = colloc::torso::knee_torque_map(&p, &layout::leg_q(&plan.x[k], leg));
+                let map =
+                    hrom::kinematics::KneeLeg::from_params(&p).torque_map(&layout::leg_q(&plan.x[k], leg));
                 m = m.max((map * rt * layout::grf(&plan.u[k], leg)).amax());
             }
         }
@@ -233,7 +234,8 @@ fn lean_moves_footholds_down_the_slope_and_unloads_the_joints() {
                     continue;
                 }
                 let q = layout::leg_q(&plan.x[k], leg);
-                let map = colloc::torso::knee_torque_map(&p, &q) * layout::rotation(&plan.x[k]).transpose();
+                let map = hrom::kinematics::KneeLeg::from_params(&p).torque_map(&q)
+                    * layout::rotation(&plan.x[k]).transpose();
                 tau_max = tau_max.max((map * layout::grf(&plan.u[k], leg)).amax());
                 let foot = hrom::kinematics::foot_position(&p, &plan.x[k], leg);
                 offsets.push(foot.x - com.x - p.hip_offset[leg].x);

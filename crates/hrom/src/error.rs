@@ -27,6 +27,11 @@ pub enum HromError {
         /// The value that coordinate would need.
         value: f64,
     },
+    /// A kinematic map is singular at this posture (e.g. a straight knee).
+    Singular {
+        /// What is singular.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for HromError {
@@ -39,6 +44,7 @@ impl fmt::Display for HromError {
             HromError::OutOfReach { joint, value } => {
                 write!(f, "target out of reach: leg coordinate {joint} would be {value}")
             }
+            HromError::Singular { what } => write!(f, "{what}"),
         }
     }
 }

@@ -12,6 +12,9 @@ use crate::so3::skew;
 use crate::{Jac3x, State};
 use nalgebra::{Matrix3, Vector3};
 
+pub mod knee;
+pub use knee::KneeLeg;
+
 /// Sines and cosines of one leg's angles, computed once and shared by the kinematic quantities.
 #[derive(Debug, Clone, Copy)]
 pub struct LegTrig {

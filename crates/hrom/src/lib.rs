@@ -36,6 +36,7 @@ pub mod dynamics;
 pub mod error;
 pub mod ground;
 pub mod integrate;
+pub mod interp;
 pub mod kinematics;
 pub mod layout;
 pub mod params;

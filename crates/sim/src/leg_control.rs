@@ -4,20 +4,21 @@
 //! - **stance**: the planned GRF `f` (S frame, the force the ground applies on the foot) becomes
 //!   joint torques through the leg Jacobian, `τ = −J_cᵀ Rᵀ f` (the leg pushes on the ground with
 //!   `−f`; `J_c` is the Jacobian of the ball's contact point, `foot_radius` below the foot centre,
-//!   [`LegGeometry::contact_jacobian`]), plus a joint PD about the planned posture;
+//!   [`KneeLeg::contact_jacobian`]), plus a joint PD about the planned posture;
 //! - **swing**: a Cartesian PD on the foot relative to the hip (body frame) tracks the planned foot
 //!   path `d(q_ref)`, `ḋ = D(q_ref) q̇_ref`, mapped by `J_pᵀ`, plus a light joint PD;
 //! - both: optional compensation of the leg links' own weight (`τ_g`, static, torso acceleration
 //!   neglected); torques clamped to ±`torque_max`, thrust to `‖T‖ ≤ thrust_max`.
 //!
-//! Planned leg coordinates are mapped to plant joints with [`LegGeometry::hrom_to_joints`]; an
+//! Planned leg coordinates are mapped to plant joints with [`KneeLeg::hrom_to_joints`]; an
 //! unreachable reference (r outside the thigh + shin reach) is an error, never a panic.
 //! [`LegController::compute`] allocates nothing.
 #![allow(non_snake_case)]
 
 use crate::error::{check_finite, check_range, SimError};
 use crate::plant::{Measurement, Plant, PlantInput};
-use crate::projection::{with_leg, LegGeometry};
+use crate::projection::leg_error;
+use hrom::kinematics::KneeLeg;
 use hrom::kinematics::{foot_from_hip, foot_from_hip_jacobian};
 use hrom::{layout, Input, Params, State, N_LEGS};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -164,7 +165,7 @@ impl LegControllerConfig {
 #[derive(Debug, Clone)]
 pub struct LegController {
     cfg: LegControllerConfig,
-    geom: LegGeometry,
+    geom: KneeLeg,
     link_mass: [f64; 3],
     foot_radius: f64,
     torque_max: f64,
@@ -180,7 +181,7 @@ impl LegController {
         check_range("foot_radius", foot_radius, 0.0, 0.1, "[0, 0.1] m")?;
         Ok(Self {
             cfg,
-            geom: LegGeometry::from_params(params),
+            geom: KneeLeg::from_params(params),
             link_mass: params.link_mass,
             foot_radius,
             torque_max: params.torque_max,
@@ -236,7 +237,7 @@ impl LegController {
         for leg in 0..N_LEGS {
             let cmd = &reference.legs[leg];
             let (q_ref, qd_ref) =
-                self.geom.hrom_to_joints(&cmd.q_ref, &cmd.qd_ref).map_err(|e| with_leg(e, leg))?;
+                self.geom.hrom_to_joints(&cmd.q_ref, &cmd.qd_ref).map_err(|e| leg_error(e, leg))?;
             let (q, qd) = (m.q[leg], m.qd[leg]);
             let J = self.geom.jacobian(&q);
             let mut tau = match cmd.mode {

@@ -51,7 +51,7 @@ pub mod slope;
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
 pub use delay::DelayLine;
 pub use error::SimError;
+pub use hrom::kinematics::KneeLeg;
 pub use leg_control::{static_grf, LegCommand, LegController, LegControllerConfig, LegMode, PlanReference};
 pub use metrics::{cone_use, Metrics, StanceRecord};
 pub use plant::{BodyPose, FootState, LegJoints, Measurement, Plant, PlantInput};
-pub use projection::LegGeometry;

@@ -2,7 +2,8 @@
 //! the contact force read from Rapier's solver.
 use crate::error::SimError;
 use crate::plant::LegJoints;
-use crate::projection::{project_to_hrom, LegGeometry, TorsoState};
+use crate::projection::{project_to_hrom, TorsoState};
+use hrom::kinematics::KneeLeg;
 use hrom::{State, N_LEGS};
 use nalgebra::{Matrix3, Vector3};
 
@@ -103,7 +104,7 @@ impl Measurement {
 
     /// Projection to the HROM state (DESIGN §6): legs from the foot relative to the hip via HROM's
     /// IK, leg rates through the leg Jacobians, torso pose and twist directly.
-    pub fn hrom_state(&self, geom: &LegGeometry, x: &mut State) -> Result<(), SimError> {
+    pub fn hrom_state(&self, geom: &KneeLeg, x: &mut State) -> Result<(), SimError> {
         let torso = TorsoState {
             rotation: &self.rotation,
             position: &self.position,

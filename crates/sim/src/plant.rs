@@ -33,8 +33,8 @@ use crate::config::PlantConfig;
 use crate::error::{check_finite, SimError};
 pub use crate::measurement::{BodyPose, FootState, Measurement};
 use crate::noise::Gaussian;
-use crate::projection::LegGeometry;
 use crate::slope::{self, to_na, to_rp};
+use hrom::kinematics::KneeLeg;
 use hrom::{Params, State, N_LEGS};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude as rp;
@@ -104,7 +104,7 @@ struct LegBodies {
 pub struct Plant {
     config: PlantConfig,
     params: Params,
-    geom: LegGeometry,
+    geom: KneeLeg,
     slope: f64,
     g_s: Vector3<f64>,
     world: rp::PhysicsWorld,
@@ -141,7 +141,7 @@ impl Plant {
     pub fn new(config: PlantConfig) -> Result<Self, SimError> {
         config.validate()?;
         let params = config.params();
-        let geom = LegGeometry::from_params(&params);
+        let geom = KneeLeg::from_params(&params);
         let slope = config.slope_rad();
         let g_s = slope::gravity_s(config.gravity, slope);
         let (mut world, ground) = slope::new_world(&config);
@@ -535,7 +535,7 @@ impl Plant {
     }
 
     /// The leg geometry (thigh and shin lengths).
-    pub fn geometry(&self) -> &LegGeometry {
+    pub fn geometry(&self) -> &KneeLeg {
         &self.geom
     }
 

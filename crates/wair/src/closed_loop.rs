@@ -147,6 +147,7 @@ fn simulate(
     let params = *plant.params();
     let model = Model::new(params, plant.slope())?;
     let legs = LegController::for_plant(sc.leg_control, &plant)?;
+    let knee = *plant.geometry();
     let mut mpc = Mpc::new(model, sc.mpc_settings(&params))?;
     let dt = plant.dt();
     let steps_per_mpc = sc.steps_per_mpc();
@@ -218,7 +219,7 @@ fn simulate(
                 }
             }
             active.sample(t, &mut sample);
-            clamp_to_joint_box(&mut sample.x, &params);
+            knee.clamp_to_joint_box(&mut sample.x, &params);
             let mut reference = PlanReference::from_hrom(&sample.x, &sample.u, sample.stance);
             if !sc.thrust {
                 reference.thrust = nalgebra::Vector3::zeros();
@@ -343,25 +344,4 @@ fn simulate(
         mpc_status_counts: stats.statuses,
     };
     Ok((summary, end))
-}
-
-/// Clamps the planned leg coordinates to HROM's joint box and the leg length to what thigh and
-/// shin reach (the box may be configured wider). Knots respect the box; the cubic Hermite
-/// interpolation between them can overshoot (measured: a thrust-less 50° crawl asked for a leg
-/// length beyond the thigh + shin reach and aborted the run with an error instead of ending in
-/// its slide).
-fn clamp_to_joint_box(x: &mut hrom::State, p: &hrom::Params) {
-    let lim = &p.limits;
-    let lo = lim.r[0].max((p.thigh_length - p.shin_length).abs() + 1e-6);
-    // never an empty interval (clamp would panic): a box wholly beyond reach clamps to its end
-    let hi = lim.r[1].min(p.thigh_length + p.shin_length - 1e-6).max(lo);
-    for leg in 0..hrom::N_LEGS {
-        let q = hrom::layout::leg_q(x, leg);
-        let c = nalgebra::Vector3::new(
-            q.x.clamp(lim.phi[0], lim.phi[1]),
-            q.y.clamp(lim.gamma[0], lim.gamma[1]),
-            q.z.clamp(lo, hi),
-        );
-        hrom::layout::set_leg_q(x, leg, &c);
-    }
 }
