@@ -204,10 +204,10 @@ impl LegController {
     pub fn gravity_torque(&self, q: &Vector3<f64>, g_b: &Vector3<f64>) -> Vector3<f64> {
         let [_, m_t, m_s] = self.link_mass;
         let (l1, l2) = (self.geom.thigh, self.geom.shin);
-        let (sa, ca) = q.x.sin_cos();
+        let (sa, ca) = libm::sincos(q.x);
         let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
-        let (s1, c1) = q.y.sin_cos();
-        let (s12, c12) = (q.y + q.z).sin_cos();
+        let (s1, c1) = libm::sincos(q.y);
+        let (s12, c12) = libm::sincos(q.y + q.z);
         let knee = rx * Vector3::new(-l1 * s1, 0.0, -l1 * c1);
         let c_thigh = knee * 0.5;
         let c_shin = knee + rx * Vector3::new(-0.5 * l2 * s12, 0.0, -0.5 * l2 * c12);
