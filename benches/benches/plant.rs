@@ -2,13 +2,15 @@
 //! low-level leg controller, and the controller alone. Target: a step ≤ 50 µs (≥ 20× real time).
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
-use sim::{LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput};
+use onboard::{LegController, LegControllerConfig, LegOutput, PlanReference};
+use sim::{Plant, PlantConfig, PlantInput};
 use std::hint::black_box;
 
 fn standing(slope_deg: f64, solver_iterations: usize) -> (Plant, LegController) {
     let cfg = PlantConfig { slope_deg, solver_iterations, ..Default::default() };
     let plant = Plant::new(cfg).expect("valid plant config");
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).expect("valid gains");
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .expect("valid gains");
     (plant, ctrl)
 }
 
@@ -16,7 +18,7 @@ fn standing(slope_deg: f64, solver_iterations: usize) -> (Plant, LegController) 
 /// 45° stance stays inside the friction cone.
 fn reference(plant: &Plant) -> PlanReference {
     let thrust = Vector3::new(-plant.gravity_s().x * plant.total_mass(), 0.0, 0.0);
-    PlanReference::standing(plant, &Vector3::new(0.0, 0.0, 0.30), &thrust)
+    sim::standing_reference(plant, &Vector3::new(0.0, 0.0, 0.30), &thrust)
 }
 
 fn bench(c: &mut Criterion) {
@@ -30,16 +32,18 @@ fn bench(c: &mut Criterion) {
         let mut u = PlantInput::default();
         c.bench_function(name, |b| {
             b.iter(|| {
-                ctrl.compute(plant.measurement(), &plant.gravity_s(), &r, &mut u).expect("finite reference");
+                sim::control_on_truth(&ctrl, plant.measurement(), &plant.gravity_s(), &r, &mut u)
+                    .expect("finite reference");
                 plant.step(black_box(&u)).expect("finite input")
             })
         });
     }
     let (plant, ctrl) = standing(45.0, 1);
     let r = reference(&plant);
-    let mut u = PlantInput::default();
+    let mut out = LegOutput::default();
+    let state = plant.measurement().leg_state();
     c.bench_function("leg_control/compute (4 legs)", |b| {
-        b.iter(|| ctrl.compute(black_box(plant.measurement()), &plant.gravity_s(), black_box(&r), &mut u))
+        b.iter(|| ctrl.compute(black_box(&state), &plant.gravity_s(), black_box(&r), &mut out))
     });
     let mut x = hrom::State::zeros();
     c.bench_function("plant/hrom_state (projection)", |b| b.iter(|| plant.hrom_state(black_box(&mut x))));

@@ -1,57 +1,56 @@
-//! # sim — the Rapier-3D plant of Husky Carbon and its low-level control
+//! # sim — the simulated world: the Rapier-3D plant of Husky Carbon, its sensors, metrics
 //!
 //! Owns the honest physics of the project (DESIGN §6): an 18-DOF, 13-body multibody Husky on a
 //! slope of any angle with tilted gravity ([`plant`], [`slope`]), thrust at the torso COM, exact
-//! joint torques, per-foot contact forces read from Rapier's solver, optional seeded sensor noise
-//! ([`noise`]); the projection of the plant state to the HROM state and back ([`projection`]); the
-//! low-level leg controller running at the physics rate ([`leg_control`]); the computational-delay
-//! line ([`delay`]); and the run metrics measured in the plant ([`metrics`]).
+//! joint torques, per-foot contact forces read from Rapier's solver; the robot's sensors — what
+//! the onboard controller is given, and all it is given ([`sensors`], DESIGN §8); the projection
+//! of the plant state to the HROM state, for the metrics and the `truth` comparison mode
+//! ([`projection`]); and the run metrics measured in the plant ([`metrics`]).
 //!
-//! It must not plan: plans come from `colloc`; it must not replay plans either — every number it
-//! reports is measured on the simulated robot.
+//! It must not plan or control: plans come from `colloc`, commands from `onboard`; every number
+//! it reports is measured on the simulated robot. The plant's truth feeds metrics (and the
+//! `truth` estimator mode kept for comparison), never the default controller.
 //!
 //! Frames and units as in DESIGN §2: SI, the slope frame S is Rapier's world frame (z normal to
 //! the slope), body frame b at the torso COM, legs 0 FR, 1 FL, 2 HR, 3 HL. The feet are balls of
 //! radius `foot_radius` (default 15 mm): the foot point of the HROM projection is the ball centre
 //! (z = radius when standing), the GRF acts at the contact point below it.
 //!
-//! ## One closed-loop tick (what issue 5 calls every 1 ms)
+//! ## One millisecond of the world
 //! ```
-//! use nalgebra::Vector3;
-//! use sim::{DelayLine, LegController, LegControllerConfig, Plant, PlantConfig, PlantInput, PlanReference};
+//! use onboard::{ActivePlan, Onboard, OnboardSettings};
+//! use sim::{Plant, PlantConfig, PlantInput, SensorConfig, SensorModel};
 //!
 //! let mut plant = Plant::new(PlantConfig { slope_deg: 45.0, ..Default::default() })?;
-//! let legs = LegController::for_plant(LegControllerConfig::default(), &plant)?;
-//! let mut delay = DelayLine::new(1, PlanReference::default()); // plan reaches the legs one tick late
-//! let mut u = PlantInput::default();
-//! let mut x = hrom::State::zeros();
-//! let thrust = Vector3::new(9.81 * 45f64.to_radians().sin() * plant.total_mass(), 0.0, 0.0);
-//! for _ in 0..10 {
-//!     let m = plant.sense(); // true state + configured noise
-//!     m.hrom_state(plant.geometry(), &mut x)?; // HROM state for the planner
-//!     // ... a planner turns x into (x_k, u_k); PlanReference::from_hrom(&x_k, &u_k, stance) ...
-//!     let plan = PlanReference::standing(&plant, &Vector3::new(0.0, 0.0, 0.30), &thrust);
-//!     let plan = delay.push(plan);
-//!     legs.compute(&m, &plant.gravity_s(), &plan, &mut u)?;
-//!     plant.step(&u)?;
+//! let mut sensors = SensorModel::new(SensorConfig::default(), 0)?;
+//! let mut robot = Onboard::new(OnboardSettings::default(), plant.params()).unwrap();
+//! let plan = ActivePlan::default(); // no plan yet: the robot stands
+//! for k in 0..10 {
+//!     let frame = sensors.sample(&plant, plant.measurement(), k as f64 * plant.dt(), plant.dt());
+//!     let cmd = robot.step(&frame, &plan).command; // IMU and encoders in, torques and thrust out
+//!     let input = PlantInput::from_command(&cmd, &plant.measurement().rotation);
+//!     plant.step(&input)?;
 //! }
 //! # Ok::<(), sim::SimError>(())
 //! ```
 pub mod config;
 pub mod delay;
 pub mod error;
-pub mod leg_control;
+pub mod estimate_errors;
 pub mod measurement;
 pub mod metrics;
 pub mod noise;
 pub mod plant;
 pub mod projection;
+pub mod sensors;
 pub mod slope;
 
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
 pub use delay::DelayLine;
 pub use error::SimError;
+pub use estimate_errors::{EstimateErrors, StepErrors};
 pub use hrom::kinematics::KneeLeg;
-pub use leg_control::{static_grf, LegCommand, LegController, LegControllerConfig, LegMode, PlanReference};
-pub use metrics::{cone_use, Metrics, StanceRecord};
+pub use metrics::{cone_use, Metrics, StanceRecord, CONE_LIMIT};
+pub use plant::{control_on_truth, standing_reference};
 pub use plant::{BodyPose, FootState, LegJoints, Measurement, Plant, PlantInput};
+pub use sensors::{SensorConfig, SensorModel};

@@ -1,11 +1,11 @@
 //! What the plant reports: torso pose and twist, joint angles and rates, per-foot kinematics and
 //! the contact force read from Rapier's solver.
 use crate::error::SimError;
-use crate::plant::LegJoints;
 use crate::projection::{project_to_hrom, TorsoState};
 use hrom::kinematics::KneeLeg;
 use hrom::{State, N_LEGS};
 use nalgebra::{Matrix3, Vector3};
+use onboard::LegJoints;
 
 /// One foot as sensed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,6 +100,11 @@ impl Measurement {
     /// Sum of the feet's contact forces, S frame (N).
     pub fn total_force(&self) -> Vector3<f64> {
         self.feet.iter().map(|f| f.force).sum()
+    }
+
+    /// The joints and attitude a leg controller needs, from this (true or sensed) state.
+    pub fn leg_state(&self) -> onboard::LegState {
+        onboard::LegState { rotation: self.rotation, q: self.q, qd: self.qd }
     }
 
     /// Projection to the HROM state (DESIGN §6): legs from the foot relative to the hip via HROM's

@@ -8,6 +8,9 @@ use nalgebra::Vector3;
 /// judged by slip instead.
 pub const MIN_NORMAL_FORCE: f64 = 0.5;
 
+/// Cone use from which a contact counts as at the friction limit (sliding or about to).
+pub const CONE_LIMIT: f64 = 0.999;
+
 /// Friction-cone use `‖f_t‖ / (μ f_n)` of a contact force `f` (S frame, z normal), or `None` if
 /// `f_n < MIN_NORMAL_FORCE` or `μ ≤ 0`.
 pub fn cone_use(f: &Vector3<f64>, mu: f64) -> Option<f64> {
@@ -66,6 +69,12 @@ pub struct Metrics {
     pub peak_torque: [Vector3<f64>; N_LEGS],
     /// Peak thrust magnitude (N).
     pub peak_thrust: f64,
+    /// Cone use of every loaded sample of a foot in contact (f_n ≥ [`MIN_NORMAL_FORCE`]), in
+    /// order (for quantiles).
+    pub cone_samples: Vec<f64>,
+    /// Loaded contact samples at the friction limit (cone use ≥ [`CONE_LIMIT`]), by the plan's
+    /// phase of the foot at that step: `[planned swing, planned stance]`.
+    pub at_limit: [u64; 2],
     thrust_sum: f64,
     samples: usize,
 }
@@ -83,13 +92,16 @@ impl Metrics {
             cone_violations: 0,
             peak_torque: [Vector3::zeros(); N_LEGS],
             peak_thrust: 0.0,
+            cone_samples: Vec::with_capacity(1 << 16),
+            at_limit: [0; 2],
             thrust_sum: 0.0,
             samples: 0,
         }
     }
 
-    /// Adds one step: `m` the measurement after the step, `applied` the input that was applied.
-    pub fn update(&mut self, m: &Measurement, applied: &PlantInput) {
+    /// Adds one step: `m` the measurement after the step, `applied` the input that was applied,
+    /// `planned_stance` the plan's contact flags at that step (for [`Self::at_limit`]).
+    pub fn update(&mut self, m: &Measurement, applied: &PlantInput, planned_stance: [bool; N_LEGS]) {
         self.samples += 1;
         let thrust = applied.thrust.norm();
         self.thrust_sum += thrust;
@@ -106,6 +118,12 @@ impl Metrics {
                 }
             }
             if foot.contact {
+                if let Some(c) = cu {
+                    self.cone_samples.push(c);
+                    if c >= CONE_LIMIT {
+                        self.at_limit[usize::from(planned_stance[leg])] += 1;
+                    }
+                }
                 let s = self.open[leg].get_or_insert(OpenStance {
                     t_start: m.t,
                     touchdown: foot.position,
@@ -164,6 +182,16 @@ impl Metrics {
         }
     }
 
+    /// Share of the loaded contact samples at the friction limit (–).
+    pub fn cone_limit_fraction(&self) -> f64 {
+        (self.at_limit[0] + self.at_limit[1]) as f64 / self.cone_samples.len().max(1) as f64
+    }
+
+    /// Largest cone use of a loaded contact sample (–).
+    pub fn max_cone_use(&self) -> f64 {
+        self.cone_samples.iter().copied().fold(0.0, f64::max)
+    }
+
     /// Largest applied |τ| over every joint (N·m).
     pub fn peak_torque_overall(&self) -> f64 {
         self.peak_torque.iter().map(|t| t.amax()).fold(0.0, f64::max)
@@ -188,13 +216,13 @@ mod tests {
         let u = PlantInput::default();
         m.feet[0].contact = true;
         m.feet[0].position = Vector3::new(0.0, 0.0, 0.015);
-        mt.update(&m, &u);
+        mt.update(&m, &u, [true; 4]);
         m.feet[0].position = Vector3::new(0.003, 0.004, 0.02);
-        mt.update(&m, &u);
+        mt.update(&m, &u, [true; 4]);
         m.feet[0].contact = false;
         m.feet[0].position = Vector3::new(1.0, 0.0, 0.1);
-        mt.update(&m, &u);
-        mt.update(&m, &u);
+        mt.update(&m, &u, [true; 4]);
+        mt.update(&m, &u, [true; 4]);
         assert_eq!(mt.stances.len(), 1);
         assert!((mt.stances[0].max_slip - 0.005).abs() < 1e-15);
     }

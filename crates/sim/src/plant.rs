@@ -46,8 +46,7 @@ pub const N_DOF: usize = 18;
 /// Number of actuated joints (3 per leg: frontal, sagittal, knee).
 pub const N_JOINTS: usize = 12;
 
-/// Per-leg joint vectors `(frontal, sagittal, knee)` (rad, rad/s or N·m), legs 0 FR, 1 FL, 2 HR, 3 HL.
-pub type LegJoints = [Vector3<f64>; N_LEGS];
+pub use onboard::LegJoints;
 
 /// Half extents of the torso collision box (m). The torso box is an assumption (not published).
 pub const TORSO_HALF_EXTENTS: [f64; 3] = [0.23, 0.09, 0.05];
@@ -78,6 +77,18 @@ impl PlantInput {
             check_finite("torque", t.as_slice())?;
         }
         check_finite("thrust", self.thrust.as_slice())
+    }
+
+    /// The leg controller's output as the plant's input, when the controller's planning frame is
+    /// S itself (the `truth` estimator mode): torques and thrust as they are.
+    pub fn from_output(out: &onboard::LegOutput) -> Self {
+        Self { torque: out.torque, thrust: out.thrust }
+    }
+
+    /// What the actuators do with a command: joint torques as commanded, the propulsion unit's
+    /// body-frame thrust turned into S by the torso's true attitude `rotation` (body → S).
+    pub fn from_command(cmd: &onboard::ActuatorCommand, rotation: &Matrix3<f64>) -> Self {
+        Self { torque: onboard::frame::legs_from_flat(&cmd.tau), thrust: rotation * cmd.thrust_body }
     }
 
     /// The input clamped to the limits: every joint torque to `[−torque_max, torque_max]`, the
@@ -460,6 +471,16 @@ impl Plant {
         self.truth.hrom_state(&self.geom, x)
     }
 
+    /// The true state in the planner's convention (the `truth` estimator mode): `m` (the true or
+    /// the noisy sensed state) projected to HROM, with the feet's ball centres — `foot_radius`
+    /// above the slope when standing — on the planner's ground plane z = 0, i.e. the COM height
+    /// lowered by the foot radius.
+    pub fn truth_estimate(&self, m: &Measurement, x: &mut State) -> Result<(), SimError> {
+        m.hrom_state(&self.geom, x)?;
+        x[hrom::layout::P_B + 2] -= self.config.foot_radius;
+        Ok(())
+    }
+
     /// Poses of the 13 bodies: torso, then per leg hip link, thigh, shin.
     pub fn body_poses(&self) -> [BodyPose; N_BODIES] {
         let mut out = [BodyPose { position: Vector3::zeros(), rotation: Matrix3::identity() }; N_BODIES];
@@ -554,4 +575,43 @@ impl Plant {
     pub fn world(&self) -> &rp::PhysicsWorld {
         &self.world
     }
+}
+
+/// A reference that holds the plant standing on all four feet at leg posture `q_ref` (HROM
+/// `(φ, γ, r)`) with thrust `thrust` (S, N): [`onboard::static_grf`] for the plant's true mass
+/// and COM about the measured contact points — a test fixture that knows the truth; the onboard
+/// controller's own standing reference uses its estimate.
+pub fn standing_reference(
+    plant: &Plant,
+    q_ref: &Vector3<f64>,
+    thrust: &Vector3<f64>,
+) -> onboard::PlanReference {
+    let feet = plant.measurement().feet.map(|f| f.contact_point);
+    let grf = onboard::static_grf(
+        plant.total_mass(),
+        &plant.com(),
+        &feet,
+        [true; N_LEGS],
+        &plant.gravity_s(),
+        thrust,
+    );
+    let mut r = onboard::PlanReference::stand(q_ref, &grf);
+    r.thrust = *thrust;
+    r
+}
+
+/// One step of the onboard leg controller on the plant's *true* state `m` (the `truth` mode and
+/// test fixtures): `ctrl.compute` on [`Measurement::leg_state`], its output written into `u` as
+/// it is (S is the planning frame).
+pub fn control_on_truth(
+    ctrl: &onboard::LegController,
+    m: &Measurement,
+    g_s: &Vector3<f64>,
+    reference: &onboard::PlanReference,
+    u: &mut PlantInput,
+) -> Result<(), onboard::OnboardError> {
+    let mut out = onboard::LegOutput { torque: u.torque, thrust: u.thrust };
+    ctrl.compute(&m.leg_state(), g_s, reference, &mut out)?;
+    *u = PlantInput::from_output(&out);
+    Ok(())
 }

@@ -1,8 +1,9 @@
 //! Determinism: two identical runs (noise on, same seed) give bit-identical trajectories.
 #![allow(clippy::needless_range_loop)] // legs are indexed in parallel arrays
 use nalgebra::Vector3;
-use sim::leg_control::static_grf;
-use sim::{DelayLine, LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput};
+use onboard::static_grf;
+use onboard::{LegController, LegControllerConfig, PlanReference};
+use sim::{DelayLine, Plant, PlantConfig, PlantInput};
 
 fn run() -> Vec<u64> {
     let mut cfg = PlantConfig { slope_deg: 20.0, ..Default::default() };
@@ -10,7 +11,8 @@ fn run() -> Vec<u64> {
     cfg.noise.joint_angle = 1e-3;
     cfg.noise.force = 0.1;
     let mut plant = Plant::new(cfg).unwrap();
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let q_ref = Vector3::new(0.0, 0.0, 0.30);
     let mass = plant.total_mass();
     let mut delay = DelayLine::new(1, PlanReference::default());
@@ -26,7 +28,7 @@ fn run() -> Vec<u64> {
         if k == 0 {
             continue;
         }
-        ctrl.compute(&m, &plant.gravity_s(), &r, &mut u).unwrap();
+        sim::control_on_truth(&ctrl, &m, &plant.gravity_s(), &r, &mut u).unwrap();
         plant.step(&u).unwrap();
         let t = plant.measurement();
         bits.extend(t.position.iter().chain(t.velocity.iter()).chain(t.rotation.iter()).map(|v| v.to_bits()));

@@ -1,7 +1,8 @@
 //! Bad configuration gives a clear error, never a panic; NaN commands are rejected and leave the
 //! plant untouched; sensor noise is seeded.
 use nalgebra::Vector3;
-use sim::{LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput, SimError};
+use onboard::{LegController, LegControllerConfig, PlanReference};
+use sim::{Plant, PlantConfig, PlantInput, SimError};
 
 #[test]
 fn bad_config_is_a_named_error() {
@@ -43,18 +44,19 @@ fn nan_commands_are_rejected() {
     assert_eq!(plant.steps(), 0);
     assert_eq!(*plant.measurement(), before);
 
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let mut r = PlanReference::stand(&Vector3::new(0.0, 0.0, 0.3), &[Vector3::zeros(); 4]);
     r.legs[1].grf_ref.x = f64::NAN;
-    let e = ctrl.compute(plant.measurement(), &plant.gravity_s(), &r, &mut u);
-    assert_eq!(e, Err(SimError::NonFiniteCommand { what: "reference.grf_ref" }));
+    let e = sim::control_on_truth(&ctrl, plant.measurement(), &plant.gravity_s(), &r, &mut u);
+    assert_eq!(e, Err(onboard::OnboardError::NonFinite { field: "reference.grf_ref" }));
     let r = PlanReference::stand(&Vector3::new(0.0, 0.0, 0.45), &[Vector3::zeros(); 4]);
-    let e = ctrl.compute(plant.measurement(), &plant.gravity_s(), &r, &mut u);
-    assert!(matches!(e, Err(SimError::LegMapping { leg: 0, .. })), "{e:?}");
+    let e = sim::control_on_truth(&ctrl, plant.measurement(), &plant.gravity_s(), &r, &mut u);
+    assert!(matches!(e, Err(onboard::OnboardError::Leg { leg: 0, .. })), "{e:?}");
     let bad = LegControllerConfig { kp_swing: f64::NAN, ..Default::default() };
     assert!(matches!(
-        LegController::for_plant(bad, &plant),
-        Err(SimError::Config { field: "leg_control.kp_swing", .. })
+        LegController::new(bad, plant.params(), plant.config().foot_radius),
+        Err(onboard::OnboardError::NonFinite { field: "leg_control.kp_swing" })
     ));
 }
 

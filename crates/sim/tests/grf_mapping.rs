@@ -2,13 +2,15 @@
 //! measured from the solver within 5 %.
 #![allow(clippy::needless_range_loop)] // legs are indexed in parallel arrays
 use nalgebra::Vector3;
-use sim::leg_control::static_grf;
-use sim::{LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput};
+use onboard::static_grf;
+use onboard::{LegController, LegControllerConfig, PlanReference};
+use sim::{Plant, PlantConfig, PlantInput};
 
 #[test]
 fn commanded_grf_is_measured_at_the_feet() {
     let mut plant = Plant::new(PlantConfig::default()).unwrap();
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let q_ref = Vector3::new(0.0, 0.0, 0.30);
     let mass = plant.total_mass();
     let mut u = PlantInput::default();
@@ -30,7 +32,8 @@ fn commanded_grf_is_measured_at_the_feet() {
                 grf[leg] += extra[leg];
             }
         }
-        ctrl.compute(&m, &plant.gravity_s(), &PlanReference::stand(&q_ref, &grf), &mut u).unwrap();
+        sim::control_on_truth(&ctrl, &m, &plant.gravity_s(), &PlanReference::stand(&q_ref, &grf), &mut u)
+            .unwrap();
         plant.step(&u).unwrap();
         if k >= settle + hold - avg {
             for leg in 0..4 {

@@ -1,13 +1,15 @@
 //! Standing still on flat ground without thrust for 10 s.
 use nalgebra::Vector3;
-use sim::leg_control::static_grf;
+use onboard::static_grf;
+use onboard::{LegController, LegControllerConfig, PlanReference};
 use sim::metrics::Metrics;
-use sim::{LegController, LegControllerConfig, PlanReference, Plant, PlantConfig, PlantInput};
+use sim::{Plant, PlantConfig, PlantInput};
 
 #[test]
 fn stands_still_for_ten_seconds() {
     let mut plant = Plant::new(PlantConfig::default()).unwrap();
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let q_ref = Vector3::new(0.0, 0.0, 0.30);
     let mass = plant.total_mass();
     let weight = mass * plant.config().gravity;
@@ -19,7 +21,8 @@ fn stands_still_for_ten_seconds() {
         let m = *plant.measurement();
         let feet = m.feet.map(|f| f.contact_point);
         let grf = static_grf(mass, &plant.com(), &feet, [true; 4], &plant.gravity_s(), &Vector3::zeros());
-        ctrl.compute(&m, &plant.gravity_s(), &PlanReference::stand(&q_ref, &grf), &mut u).unwrap();
+        sim::control_on_truth(&ctrl, &m, &plant.gravity_s(), &PlanReference::stand(&q_ref, &grf), &mut u)
+            .unwrap();
         plant.step(&u).unwrap();
         let m = plant.measurement();
         max_drift = max_drift.max((m.position - p0).norm());
@@ -47,7 +50,8 @@ fn stands_still_for_ten_seconds() {
 /// along-slope weight pushes up the slope. Returns (max torso drift m, max slip m, peak cone use).
 fn stand_on_slope(slope_deg: f64, thrust_fraction: f64, seconds: f64) -> (f64, f64, f64) {
     let mut plant = Plant::new(PlantConfig { slope_deg, ..Default::default() }).unwrap();
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let mass = plant.total_mass();
     let g = plant.gravity_s();
     let thrust = Vector3::new(-g.x * mass * thrust_fraction, 0.0, 0.0);
@@ -61,9 +65,9 @@ fn stand_on_slope(slope_deg: f64, thrust_fraction: f64, seconds: f64) -> (f64, f
         let grf = static_grf(mass, &plant.com(), &feet, [true; 4], &g, &thrust);
         let mut r = PlanReference::stand(&Vector3::new(0.0, 0.0, 0.30), &grf);
         r.thrust = thrust;
-        ctrl.compute(&m, &g, &r, &mut u).unwrap();
+        sim::control_on_truth(&ctrl, &m, &g, &r, &mut u).unwrap();
         plant.step(&u).unwrap();
-        metrics.update(plant.measurement(), plant.applied());
+        metrics.update(plant.measurement(), plant.applied(), [true; 4]);
         drift = drift.max((plant.measurement().position - p0).norm());
     }
     metrics.finish();

@@ -1,16 +1,16 @@
 //! Swing tracking of a planned foot path with the torso held, and thrust acting on the whole robot.
 #![allow(clippy::needless_range_loop)] // legs are indexed in parallel arrays
 use nalgebra::Vector3;
-use sim::{
-    LegCommand, LegController, LegControllerConfig, LegMode, PlanReference, Plant, PlantConfig, PlantInput,
-};
+use onboard::{LegCommand, LegController, LegControllerConfig, LegMode, PlanReference};
+use sim::{Plant, PlantConfig, PlantInput};
 
 #[test]
 fn swing_leg_tracks_the_planned_foot_path() {
     let mut cfg = PlantConfig { fixed_base: true, ..Default::default() };
     cfg.initial.drop = 0.3;
     let mut plant = Plant::new(cfg).unwrap();
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let w = 2.0 * core::f64::consts::PI * 2.0; // 2 Hz, a trot step
     let (a_phi, a_gam, a_r) = (0.3, 0.1, 0.04);
     let mut u = PlantInput::default();
@@ -35,7 +35,7 @@ fn swing_leg_tracks_the_planned_foot_path() {
                 grf_ref: Vector3::zeros(),
             };
         }
-        ctrl.compute(plant.measurement(), &plant.gravity_s(), &r, &mut u).unwrap();
+        sim::control_on_truth(&ctrl, plant.measurement(), &plant.gravity_s(), &r, &mut u).unwrap();
         plant.step(&u).unwrap();
         if k >= 200 {
             let m = plant.measurement();

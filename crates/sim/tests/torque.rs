@@ -2,7 +2,8 @@
 //! leg links hold every joint still, and the commanded torque is what the plant applied.
 #![allow(clippy::needless_range_loop)] // legs are indexed in parallel arrays
 use nalgebra::Vector3;
-use sim::{LegController, LegControllerConfig, Plant, PlantConfig, PlantInput};
+use onboard::{LegController, LegControllerConfig};
+use sim::{Plant, PlantConfig, PlantInput};
 
 fn hanging(scale: f64) -> f64 {
     let mut cfg = PlantConfig { fixed_base: true, ..Default::default() };
@@ -19,7 +20,8 @@ fn hanging(scale: f64) -> f64 {
     let q: [Vector3<f64>; 4] =
         core::array::from_fn(|i| plant.geometry().hrom_to_joints(&legs[i], &Vector3::zeros()).unwrap().0);
     plant.set_posture(&p.rotation, &p.position, &q).unwrap();
-    let ctrl = LegController::for_plant(LegControllerConfig::default(), &plant).unwrap();
+    let ctrl = LegController::new(LegControllerConfig::default(), plant.params(), plant.config().foot_radius)
+        .unwrap();
     let g_b = plant.measurement().rotation.transpose() * plant.gravity_s();
     let mut u = PlantInput::default();
     let mut worst: f64 = 0.0;

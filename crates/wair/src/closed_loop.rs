@@ -1,17 +1,26 @@
-//! The closed loop (DESIGN §6): plant and leg control at the physics rate, MPC at `mpc_rate_hz`,
-//! the plan computed at MPC tick k applied from tick k+1 (computational delay, default on), the
-//! state estimate projected from the plant's sensing.
+//! The closed loop (DESIGN §6): plant, sensors and the onboard controller at the physics rate,
+//! the MPC at `mpc_rate_hz` on its own thread, the plan computed at MPC tick k applied from tick
+//! k+1 (computational delay, default on).
 //!
-//! Start-up: before time starts, the planner solves once from the initial (standing) state —
-//! the controller's initialisation, as on the robot before it is released; that plan is active
-//! from t = 0. From then on every plan pays the delay.
+//! Start-up: before time starts the robot is held still at its start posture (`kf` mode, for
+//! `startup_hold_s`: the estimator calibrates and finds the ground), then the planner solves once
+//! from the estimate — the controller's initialisation, as on the robot before it is released;
+//! that plan is active from t = 0. From then on every plan pays the delay.
+//!
+//! Per physics step: the controller observes (sensor frame → estimate, or the truth in `truth`
+//! mode); at an MPC tick the plan in flight is collected and activated and a new solve is
+//! started from the estimate; the controller acts on the active plan; the plant steps; the
+//! metrics and the log take the plant's truth.
+use crate::controller::Controller;
+use crate::delayed_mpc::{copy_plan, DelayedMpc};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
-use crate::summary::{quantile, Summary};
+use crate::summary::{RunRecord, Summary, TickStats};
 use crate::RunError;
-use colloc::{Mpc, Plan, PlanSample, ScpStatus};
+use colloc::{Mpc, Plan};
 use hrom::Model;
-use sim::{LegController, Metrics, PlanReference, Plant, PlantInput};
+use onboard::{ActivePlan, ContactSchedule, Knots};
+use sim::{Metrics, Plant, PlantInput};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use wairlog::{LogWriter, RunEnd};
@@ -34,35 +43,8 @@ pub struct RunOutput {
     pub log: Option<std::path::PathBuf>,
 }
 
-/// Cone use from which a contact counts as at the friction limit (sliding or about to).
-pub const CONE_LIMIT: f64 = 0.999;
-
-/// What the MPC worker thread hands back: the planner, the tick time (s) and its plan.
-type WorkerResult = (Mpc, f64, Result<Plan, colloc::CollocError>);
-
-/// Statistics of the MPC ticks of a run (the initialisation solve excluded).
-#[derive(Default)]
-struct TickStats {
-    mpc_ms: Vec<f64>,
-    scp_iters: u64,
-    qp_failures: u64,
-    statuses: std::collections::BTreeMap<String, u64>,
-}
-
-impl TickStats {
-    fn record(&mut self, plan: &Plan) {
-        let r = &plan.report;
-        self.mpc_ms.push(r.solve_time_s * 1e3);
-        self.scp_iters += r.scp_iterations as u64;
-        if r.status == ScpStatus::QpFailed {
-            self.qp_failures += 1;
-        }
-        *self.statuses.entry(r.status.as_str().to_string()).or_default() += 1;
-    }
-}
-
 /// How a run ended.
-enum End {
+pub(crate) enum End {
     Completed,
     TimeCap,
     Fell(String),
@@ -128,13 +110,22 @@ pub fn write_summary(path: &std::path::Path, s: &Summary) -> Result<(), RunError
     std::fs::rename(&tmp, path).map_err(err)
 }
 
-/// The state estimate for the planner: the measurement projected to HROM, with the feet's ball
-/// centres (the HROM foot points, `foot_radius` above the slope when standing) moved onto the
-/// planner's ground plane z = 0 by shifting the COM height.
-fn estimate(m: &sim::Measurement, plant: &Plant, x: &mut hrom::State) -> Result<(), RunError> {
-    m.hrom_state(plant.geometry(), x)?;
-    x[hrom::layout::P_B + 2] -= plant.config().foot_radius;
-    Ok(())
+/// The plan the legs follow: the MPC's latest plan activated into the onboard's fixed buffers,
+/// and a copy of it for the log.
+struct Active {
+    onboard: ActivePlan,
+    plan: Plan,
+    schedule: ContactSchedule,
+}
+
+impl Active {
+    fn activate(&mut self, plan: &Plan, slope: f64) -> Result<(), RunError> {
+        copy_plan(&mut self.plan, plan);
+        let p = &self.plan;
+        let knots = Knots { t: &p.t, x: &p.x, xdot: &p.xdot, u: &p.u, stance: &p.stance };
+        self.onboard.load(&knots, self.schedule, slope)?;
+        Ok(())
+    }
 }
 
 fn simulate(
@@ -146,202 +137,135 @@ fn simulate(
     let wall = Instant::now();
     let params = *plant.params();
     let model = Model::new(params, plant.slope())?;
-    let legs = LegController::for_plant(sc.leg_control, &plant)?;
-    let knee = *plant.geometry();
-    let mut mpc = Mpc::new(model, sc.mpc_settings(&params))?;
+    let settings = sc.mpc_settings(&params);
+    let g = settings.problem.gait;
+    let schedule = ContactSchedule { period: g.period, duty: g.duty, phase_offset: g.phase_offset };
+    let mpc = Mpc::new(model, settings)?;
+    let mut active = Active { onboard: ActivePlan::default(), plan: mpc.plan().clone(), schedule };
+    let mut mpc = DelayedMpc::spawn(mpc);
+    let mut ctl = Controller::new(sc, &plant)?;
     let dt = plant.dt();
-    let steps_per_mpc = sc.steps_per_mpc();
+    let steps_per_mpc = sc.steps_per_mpc() as u64;
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
-    let weight = plant.total_mass() * params.gravity;
     let mut metrics = Metrics::new(sc.mu, 3);
-    let mut cone_samples: Vec<f64> = Vec::with_capacity(1 << 16);
     let mut stats = TickStats::default();
-    let mut thrust_sum = 0.0;
-    // Loaded contacts at the friction limit (cone use ≥ CONE_LIMIT), by planned phase [swing, stance].
-    let mut at_limit = [0u64; 2];
     let mut steps: u64 = 0;
+    let x_start = plant.measurement().position;
+    let fall = FallRule::new(sc);
 
-    let mut x = hrom::State::zeros();
-    estimate(&plant.sense(), &plant, &mut x)?;
-    let x_start = hrom::layout::position(&x);
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
-    let init = mpc.tick(0.0, &x)?.clone();
-    let init_ms = init.report.solve_time_s * 1e3;
-    if let Some(r) = rec.as_deref_mut() {
-        r.mpc(0.0, &init)?;
-    }
-    let mut active = init;
-    let mut sample = PlanSample::default();
+    let (x0, slope0) = ctl.start(&mut plant)?;
+    mpc.solve(0.0, &x0, slope0)?;
+    let init_ms = {
+        let plan = mpc.plan();
+        if let Some(r) = rec.as_deref_mut() {
+            r.mpc(0.0, &plan)?;
+        }
+        active.activate(&plan, slope0.unwrap_or(plant.slope()))?;
+        plan.report.solve_time_s * 1e3
+    };
     let mut input = PlantInput::default();
-    let g_s = plant.gravity_s();
-    let cos_tilt_max = sc.fall_tilt_deg.to_radians().cos();
-    // With the delay modelled, the solve started at tick k runs on a second thread while the plant
-    // simulates the period up to tick k+1, where its plan is collected and activated. The plan
-    // does not depend on the thread's timing, so results stay bit-identical.
-    let mut mpc_slot = Some(mpc);
-    let end = std::thread::scope(|scope| -> Result<End, RunError> {
-        let mut worker: Option<std::thread::ScopedJoinHandle<'_, WorkerResult>> = None;
-        let end = loop {
-            let t = plant.time();
-            if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
-                break End::Interrupted;
-            }
-            let m = plant.sense();
-            if steps > 0 && steps % steps_per_mpc as u64 == 0 {
-                estimate(&m, &plant, &mut x)?;
-                if let Some(h) = worker.take() {
-                    let (back, t_tick, plan) =
-                        h.join().map_err(|_| RunError::Internal("MPC worker panicked".into()))?;
-                    mpc_slot = Some(back);
-                    let plan = plan?;
+    let end = loop {
+        let t = plant.time();
+        if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            break End::Interrupted;
+        }
+        ctl.observe(&mut plant, &active.onboard)?;
+        if steps > 0 && steps % steps_per_mpc == 0 {
+            let (x, slope) = ctl.estimate(&plant)?;
+            if sc.delay {
+                if let Some(t_tick) = mpc.collect()? {
+                    let plan = mpc.plan();
                     stats.record(&plan);
                     if let Some(r) = rec.as_deref_mut() {
                         r.mpc(t_tick, &plan)?;
                     }
-                    active = plan;
+                    active.activate(&plan, slope.unwrap_or(plant.slope()))?;
                 }
-                let mut mpc = mpc_slot.take().ok_or_else(|| RunError::Internal("MPC missing".into()))?;
-                if sc.delay {
-                    let xe = x;
-                    worker = Some(scope.spawn(move || {
-                        let plan = mpc.tick(t, &xe).cloned();
-                        (mpc, t, plan)
-                    }));
-                } else {
-                    let plan = mpc.tick(t, &x)?.clone();
-                    mpc_slot = Some(mpc);
-                    stats.record(&plan);
-                    if let Some(r) = rec.as_deref_mut() {
-                        r.mpc(t, &plan)?;
-                    }
-                    active = plan;
+                mpc.submit(t, &x, slope)?;
+            } else {
+                mpc.solve(t, &x, slope)?;
+                let plan = mpc.plan();
+                stats.record(&plan);
+                if let Some(r) = rec.as_deref_mut() {
+                    r.mpc(t, &plan)?;
                 }
+                active.activate(&plan, slope.unwrap_or(plant.slope()))?;
             }
-            active.sample(t, &mut sample);
-            knee.clamp_to_joint_box(&mut sample.x, &params);
-            let mut reference = PlanReference::from_hrom(&sample.x, &sample.u, sample.stance);
-            if !sc.thrust {
-                reference.thrust = nalgebra::Vector3::zeros();
-            }
-            legs.compute(&m, &g_s, &reference, &mut input)?;
-            plant.step(&input)?;
-            steps += 1;
-            let meas = plant.measurement();
-            metrics.update(meas, plant.applied());
-            for (leg, f) in meas.feet.iter().enumerate() {
-                if f.contact {
-                    if let Some(c) = sim::cone_use(&f.force, sc.mu) {
-                        cone_samples.push(c);
-                        if c >= CONE_LIMIT {
-                            at_limit[usize::from(sample.stance[leg])] += 1;
-                        }
-                    }
-                }
-            }
-            thrust_sum += plant.applied().thrust.norm();
-            if let Some(r) = rec.as_deref_mut() {
-                if steps % series_every == 0 {
-                    r.series(meas, plant.applied())?;
-                }
-                if steps % scene_every == 0 {
-                    r.scene(&plant, meas, plant.applied(), Some(&active))?;
-                }
-            }
-            let climbed = meas.position.x - x_start.x;
-            if let Some(p) = hooks.progress {
-                if steps % 100 == 0 {
-                    p(plant.time(), climbed);
-                }
-            }
-            // Falls and ends.
-            let up = meas.rotation[(2, 2)];
-            if meas.torso_contact {
-                break End::Fell("torso touched the slope".into());
-            }
-            if up < cos_tilt_max {
-                break End::Fell(format!(
-                    "torso tilted {:.0}° from the slope normal",
-                    up.clamp(-1.0, 1.0).acos().to_degrees()
-                ));
-            }
-            if climbed < -sc.fall_slide_m {
-                break End::Fell(format!("slid {:.2} m down the slope", -climbed));
-            }
-            if climbed >= sc.distance_m {
-                break End::Completed;
-            }
-            if plant.time() >= sc.duration_s - 0.5 * dt {
-                break End::TimeCap;
-            }
-        };
-        // A solve still in flight when the run ends is joined and dropped.
-        if let Some(h) = worker.take() {
-            let _ = h.join();
         }
-        Ok(end)
-    })?;
-    metrics.finish();
-    let sim_time = plant.time();
-    let wall_s = wall.elapsed().as_secs_f64();
-    let climbed = plant.measurement().position.x - x_start.x;
-    let n_ticks = stats.mpc_ms.len().max(1) as f64;
-    let mean_thrust = if steps > 0 { thrust_sum / steps as f64 } else { 0.0 };
-    let max_cone = cone_samples.iter().copied().fold(0.0, f64::max);
-    let summary = Summary {
-        slope_deg: sc.slope_deg,
-        climbed_m: climbed,
-        mean_speed_mps: if sim_time > 0.0 { climbed / sim_time } else { 0.0 },
-        fell: matches!(end, End::Fell(_)),
-        fall_reason: match &end {
-            End::Fell(r) => r.clone(),
-            End::TimeCap => format!("time cap {} s reached before {} m", sc.duration_s, sc.distance_m),
-            End::Interrupted => "interrupted".into(),
-            End::Completed => String::new(),
-        },
-        max_cone_use: max_cone,
-        cone_limit_fraction: (at_limit[0] + at_limit[1]) as f64 / cone_samples.len().max(1) as f64,
-        cone_limit_in_planned_swing: at_limit[0],
-        p99_cone_use: quantile(&mut cone_samples, 0.99),
-        max_slip_m: metrics.max_slip(),
-        mean_thrust_n: mean_thrust,
-        peak_thrust_n: metrics.peak_thrust,
-        thrust_share: mean_thrust / weight,
-        peak_joint_torque_nm: metrics.peak_torque_overall(),
-        mpc_ms_p50: quantile(&mut stats.mpc_ms, 0.5),
-        mpc_ms_p99: quantile(&mut stats.mpc_ms, 0.99),
-        mpc_ms_max: stats.mpc_ms.iter().copied().fold(0.0, f64::max),
-        mpc_init_ms: init_ms,
-        mpc_ticks: stats.mpc_ms.len() as u64,
-        scp_iterations_mean: stats.scp_iters as f64 / n_ticks,
-        qp_failures: stats.qp_failures,
-        sim_time_s: sim_time,
-        wall_time_s: wall_s,
-        real_time_factor: if wall_s > 0.0 { sim_time / wall_s } else { 0.0 },
-        seed: sc.seed,
-        thrust: sc.thrust,
-        mu: sc.mu,
-        mu_plan: sc.mu_plan,
-        lean: sc.lean,
-        reference_height_m: sc.mpc.problem.reference.height,
-        gait: sc.gait.name().into(),
-        mpc_formulation: match sc.mpc.problem.formulation {
-            colloc::Formulation::Torso => "torso",
-            colloc::Formulation::Full => "full",
+        let planned_stance = ctl.act(&plant, &active.onboard, &params, sc.thrust, &mut input)?;
+        plant.step(&input)?;
+        steps += 1;
+        let meas = plant.measurement();
+        metrics.update(meas, plant.applied(), planned_stance);
+        if let Some(r) = rec.as_deref_mut() {
+            if steps % series_every == 0 {
+                r.series(meas, plant.applied())?;
+            }
+            if steps % scene_every == 0 {
+                r.scene(&plant, meas, plant.applied(), Some(&active.plan))?;
+            }
         }
-        .into(),
-        reached_distance: matches!(end, End::Completed),
-        end: match &end {
-            End::Completed => "completed",
-            End::TimeCap => "time_cap",
-            End::Fell(_) => "fell",
-            End::Interrupted => "interrupted",
+        let climbed = meas.position.x - x_start.x;
+        if let Some(p) = hooks.progress {
+            if steps % 100 == 0 {
+                p(plant.time(), climbed);
+            }
         }
-        .into(),
-        peak_cone_use_per_leg: metrics.peak_cone_use,
-        peak_torque_per_leg_nm: metrics.peak_torque.map(|t| t.amax()),
-        stances: metrics.stances.len(),
-        mpc_status_counts: stats.statuses,
+        if let Some(end) = fall.judge(meas, climbed) {
+            break end;
+        }
+        if climbed >= sc.distance_m {
+            break End::Completed;
+        }
+        if plant.time() >= sc.duration_s - 0.5 * dt {
+            break End::TimeCap;
+        }
     };
-    Ok((summary, end))
+    // A solve still in flight when the run ends is joined and dropped.
+    drop(mpc);
+    metrics.finish();
+    let record = RunRecord {
+        scenario: sc,
+        plant: &plant,
+        metrics: &metrics,
+        stats: &mut stats,
+        controller: &ctl,
+        climbed_m: plant.measurement().position.x - x_start.x,
+        init_ms,
+        wall_s: wall.elapsed().as_secs_f64(),
+        end: &end,
+    };
+    Ok((Summary::assemble(record), end))
+}
+
+/// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the slope
+/// normal, or sliding `fall_slide_m` down the slope.
+struct FallRule {
+    cos_tilt_max: f64,
+    slide_m: f64,
+}
+
+impl FallRule {
+    fn new(sc: &Scenario) -> Self {
+        Self { cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(), slide_m: sc.fall_slide_m }
+    }
+
+    fn judge(&self, m: &sim::Measurement, climbed: f64) -> Option<End> {
+        let up = m.rotation[(2, 2)];
+        if m.torso_contact {
+            return Some(End::Fell("torso touched the slope".into()));
+        }
+        if up < self.cos_tilt_max {
+            return Some(End::Fell(format!(
+                "torso tilted {:.0}° from the slope normal",
+                up.clamp(-1.0, 1.0).acos().to_degrees()
+            )));
+        }
+        if climbed < -self.slide_m {
+            return Some(End::Fell(format!("slid {:.2} m down the slope", -climbed)));
+        }
+        None
+    }
 }

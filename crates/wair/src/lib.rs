@@ -1,11 +1,14 @@
 //! # wair — closed-loop wing-assisted incline running
 //!
-//! Owns the closed loop of DESIGN §6–7: the receding-horizon planner of `colloc` drives the Rapier
-//! plant of `sim` through its low-level leg controller, with the computational delay modelled and
-//! the state estimate taken from the plant's sensing. It records what the plant did — never what
-//! the plan said — as a [`Summary`] and an MCAP log (`wairlog`).
+//! Owns the closed loop of DESIGN §6–8: the simulated world of `sim` (plant and sensors), the
+//! onboard controller of `onboard` (estimator and leg control, at the physics rate) and the
+//! receding-horizon planner of `colloc` (on its own thread, with the computational delay
+//! modelled). By default the controller sees only the sensor frames; the `truth` mode hands it
+//! the plant's state, for comparison. It records what the plant did — never what the plan said
+//! — as a [`Summary`] and an MCAP log (`wairlog`).
 //!
-//! It must not implement physics, planning or leg control itself: those stay in their crates.
+//! It must not implement physics, estimation, planning or leg control itself: those stay in
+//! their crates.
 //!
 //! ```no_run
 //! let scenario = wair::Scenario { slope_deg: 30.0, ..Default::default() };
@@ -14,12 +17,14 @@
 //! # Ok::<(), wair::RunError>(())
 //! ```
 pub mod closed_loop;
+mod controller;
+pub mod delayed_mpc;
 pub mod recorder;
 pub mod scenario;
 pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};
-pub use scenario::{GaitKind, OutputConfig, Scenario};
+pub use scenario::{Estimator, GaitKind, OutputConfig, Scenario};
 pub use summary::Summary;
 
 /// What can stop a run before it starts or abort it: bad configuration, solver setup, plant
@@ -38,7 +43,22 @@ pub enum RunError {
     /// The model rejected its parameters.
     #[error("model: {0}")]
     Model(#[from] hrom::HromError),
-    /// A bug: a worker thread panicked or state went missing.
+    /// The onboard controller rejected its configuration.
+    #[error("onboard: {0}")]
+    Onboard(#[from] onboard::OnboardError),
+    /// The start-up did not give the controller what it needs to walk.
+    #[error("start-up: {reason}")]
+    StartUp {
+        /// What went wrong.
+        reason: &'static str,
+    },
+    /// The MPC worker thread stopped or was misused (a bug).
+    #[error("MPC worker: {what}")]
+    MpcWorker {
+        /// What happened.
+        what: &'static str,
+    },
+    /// A bug: state went missing.
     #[error("internal error: {0}")]
     Internal(String),
     /// Writing the log failed.

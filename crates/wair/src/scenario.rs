@@ -8,8 +8,9 @@
 //! overridden.
 use crate::RunError;
 use colloc::{GaitSchedule, MpcSettings};
+use onboard::{EstimatorSettings, LegControllerConfig};
 use serde::{Deserialize, Serialize};
-use sim::{LegControllerConfig, PlantConfig, Robot};
+use sim::{PlantConfig, Robot, SensorConfig};
 use std::path::PathBuf;
 
 /// Gait of the scenario.
@@ -56,6 +57,32 @@ impl GaitKind {
             GaitKind::Trot => "trot",
             GaitKind::WalkingTrot => "walking_trot",
             GaitKind::Crawl => "crawl",
+        }
+    }
+}
+
+/// What the controller knows of the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Estimator {
+    /// The onboard estimator on the sensor frames (IMU and encoders only, DESIGN §8): Husky's.
+    #[default]
+    Kf,
+    /// The plant's true state in S and the true slope (plus `[plant.noise]` if set) — the
+    /// comparison mode of earlier revisions.
+    Truth,
+    /// `truth` controls; the onboard estimator runs alongside on the sensor frames and is
+    /// scored, its estimate unused — the estimator's accuracy without its feedback.
+    Shadow,
+}
+
+impl Estimator {
+    /// Name as in the config.
+    pub fn name(self) -> &'static str {
+        match self {
+            Estimator::Kf => "kf",
+            Estimator::Truth => "truth",
+            Estimator::Shadow => "shadow",
         }
     }
 }
@@ -119,6 +146,13 @@ pub struct Scenario {
     pub lean: f64,
     /// Seed of the sensor noise (and of anything random). Default 0.
     pub seed: u64,
+    /// What the controller knows: `kf` (the onboard estimator on IMU and encoder frames) or
+    /// `truth` (the plant's true state and slope, for comparison). Default kf.
+    pub estimator: Estimator,
+    /// Start-up (`kf` mode): the robot is held still at its start posture for this long before
+    /// its release at t = 0, while the estimator calibrates at rest and finds the ground (s).
+    /// Range [0.3, 10]. Default 0.5.
+    pub startup_hold_s: f64,
     /// MPC rate (Hz). Range [1, 1000], a divisor of the physics rate. Default 50.
     pub mpc_rate_hz: f64,
     /// Computational delay: a plan computed at MPC tick k reaches the legs at tick k+1.
@@ -140,6 +174,10 @@ pub struct Scenario {
     pub mpc: MpcSettings,
     /// Gains of the low-level leg controller.
     pub leg_control: LegControllerConfig,
+    /// The robot's sensors (`kf` mode): IMU and joint encoders.
+    pub sensors: SensorConfig,
+    /// The onboard estimator's settings (`kf` mode).
+    pub estimation: EstimatorSettings,
 }
 
 impl Default for Scenario {
@@ -155,6 +193,8 @@ impl Default for Scenario {
             thrust: true,
             lean: 1.0,
             seed: 0,
+            estimator: Estimator::Kf,
+            startup_hold_s: 0.5,
             mpc_rate_hz: 50.0,
             delay: true,
             robot: Robot::default(),
@@ -164,6 +204,8 @@ impl Default for Scenario {
             plant: PlantConfig::default(),
             mpc: default_mpc(),
             leg_control: LegControllerConfig::default(),
+            sensors: SensorConfig::default(),
+            estimation: EstimatorSettings::default(),
         }
     }
 }
@@ -294,6 +336,7 @@ impl Scenario {
         range("mpc_rate_hz", self.mpc_rate_hz, 1.0, 1000.0, false)?;
         range("fall_tilt_deg", self.fall_tilt_deg, 0.0, 180.0, true)?;
         range("fall_slide_m", self.fall_slide_m, 0.0, 100.0, true)?;
+        range("startup_hold_s", self.startup_hold_s, 0.3, 10.0, false)?;
         range("output.scene_hz", self.output.scene_hz(), 0.0, 1000.0, true)?;
         range("output.series_hz", self.output.series_hz(), 0.0, 1000.0, true)?;
         // Shared quantities belong to the top level.
@@ -347,7 +390,16 @@ impl Scenario {
                 self.mpc_rate_hz
             )));
         }
-        self.leg_control.validate().map_err(RunError::Plant)?;
+        self.leg_control.validate()?;
+        self.sensors.validate()?;
+        self.estimation.validate()?;
+        if self.estimator != Estimator::Truth && self.plant.noise.is_active() {
+            return Err(RunError::Config(
+                "plant.noise (white noise on the true state) applies to estimator = \"truth\" only; \
+                 with estimator = \"kf\" (the default) or \"shadow\" the estimator sees the [sensors]"
+                    .into(),
+            ));
+        }
         Ok(())
     }
 }

@@ -1,5 +1,11 @@
-//! The summary of a run: one JSON object, every number measured in the plant.
+//! The summary of a run: one JSON object, every number measured in the plant — and its assembly
+//! from the run's metrics, MPC tick statistics and estimation errors.
+use crate::closed_loop::End;
+use crate::controller::Controller;
+use crate::scenario::Scenario;
+use colloc::{Plan, ScpStatus};
 use serde::{Deserialize, Serialize};
+use sim::{Metrics, Plant};
 
 /// Metrics of one closed-loop run (DESIGN §7). Cone use is `‖f_t‖ / (μ f_n)` of the measured
 /// contact force at every stance contact with `f_n ≥ 0.5 N` and every physics step.
@@ -83,6 +89,59 @@ pub struct Summary {
     pub stances: usize,
     /// Counts of MPC statuses by name.
     pub mpc_status_counts: std::collections::BTreeMap<String, u64>,
+    /// What the controller knew: `kf` (the onboard estimator on the sensor frames, default) or
+    /// `truth` (the plant's true state and slope, for comparison).
+    pub estimator: String,
+    /// RMS of `‖v̂ − v‖`, body velocity in O (m/s); `null` in `truth` mode.
+    pub velocity_rmse_mps: Option<f64>,
+    /// RMS of the COM height error above the ground (m).
+    pub height_rmse_m: Option<f64>,
+    /// RMS of the attitude error w.r.t. gravity (roll/pitch: the angle between the estimated
+    /// and the true "up" in the body) (deg).
+    pub attitude_rmse_deg: Option<f64>,
+    /// Final `‖p̂ − p‖` in O as a percentage of the distance the COM travelled (%).
+    pub position_drift_pct: Option<f64>,
+    /// `|θ̂ − θ|` of the ground-plane estimate at the end (deg).
+    pub slope_error_deg_final: Option<f64>,
+    /// Largest `|θ̂ − θ|` from t = 1 s on (deg).
+    pub slope_error_deg_max_after_1s: Option<f64>,
+    /// Sensor frames (or references) the onboard controller rejected; each held the previous
+    /// command (–).
+    pub rejected_frames: u64,
+}
+
+/// Statistics of the MPC ticks of a run (the initialisation solve excluded).
+#[derive(Default)]
+pub(crate) struct TickStats {
+    mpc_ms: Vec<f64>,
+    scp_iters: u64,
+    qp_failures: u64,
+    statuses: std::collections::BTreeMap<String, u64>,
+}
+
+impl TickStats {
+    pub(crate) fn record(&mut self, plan: &Plan) {
+        let r = &plan.report;
+        self.mpc_ms.push(r.solve_time_s * 1e3);
+        self.scp_iters += r.scp_iterations as u64;
+        if r.status == ScpStatus::QpFailed {
+            self.qp_failures += 1;
+        }
+        *self.statuses.entry(r.status.as_str().to_string()).or_default() += 1;
+    }
+}
+
+/// Everything a finished run hands to [`Summary::assemble`].
+pub(crate) struct RunRecord<'a> {
+    pub(crate) scenario: &'a Scenario,
+    pub(crate) plant: &'a Plant,
+    pub(crate) metrics: &'a Metrics,
+    pub(crate) stats: &'a mut TickStats,
+    pub(crate) controller: &'a Controller,
+    pub(crate) climbed_m: f64,
+    pub(crate) init_ms: f64,
+    pub(crate) wall_s: f64,
+    pub(crate) end: &'a End,
 }
 
 /// The `q`-quantile (0–1) of `v` (sorted in place), nearest rank; 0 for an empty slice.
@@ -96,6 +155,82 @@ pub fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 impl Summary {
+    /// The summary of a finished run.
+    pub(crate) fn assemble(r: RunRecord<'_>) -> Self {
+        let (sc, m, stats) = (r.scenario, r.metrics, r.stats);
+        let sim_time = r.plant.time();
+        let weight = r.plant.total_mass() * r.plant.params().gravity;
+        let n_ticks = stats.mpc_ms.len().max(1) as f64;
+        let mean_thrust = m.mean_thrust();
+        let mut cone_samples = m.cone_samples.clone();
+        let kf = r.controller.kf();
+        let errors = kf.and_then(|c| c.errors.as_ref());
+        let deg = f64::to_degrees;
+        Summary {
+            slope_deg: sc.slope_deg,
+            climbed_m: r.climbed_m,
+            mean_speed_mps: if sim_time > 0.0 { r.climbed_m / sim_time } else { 0.0 },
+            fell: matches!(r.end, End::Fell(_)),
+            fall_reason: match r.end {
+                End::Fell(reason) => reason.clone(),
+                End::TimeCap => format!("time cap {} s reached before {} m", sc.duration_s, sc.distance_m),
+                End::Interrupted => "interrupted".into(),
+                End::Completed => String::new(),
+            },
+            max_cone_use: m.max_cone_use(),
+            cone_limit_fraction: m.cone_limit_fraction(),
+            cone_limit_in_planned_swing: m.at_limit[0],
+            p99_cone_use: quantile(&mut cone_samples, 0.99),
+            max_slip_m: m.max_slip(),
+            mean_thrust_n: mean_thrust,
+            peak_thrust_n: m.peak_thrust,
+            thrust_share: mean_thrust / weight,
+            peak_joint_torque_nm: m.peak_torque_overall(),
+            mpc_ms_p50: quantile(&mut stats.mpc_ms, 0.5),
+            mpc_ms_p99: quantile(&mut stats.mpc_ms, 0.99),
+            mpc_ms_max: stats.mpc_ms.iter().copied().fold(0.0, f64::max),
+            mpc_init_ms: r.init_ms,
+            mpc_ticks: stats.mpc_ms.len() as u64,
+            scp_iterations_mean: stats.scp_iters as f64 / n_ticks,
+            qp_failures: stats.qp_failures,
+            sim_time_s: sim_time,
+            wall_time_s: r.wall_s,
+            real_time_factor: if r.wall_s > 0.0 { sim_time / r.wall_s } else { 0.0 },
+            seed: sc.seed,
+            thrust: sc.thrust,
+            mu: sc.mu,
+            mu_plan: sc.mu_plan,
+            lean: sc.lean,
+            reference_height_m: sc.mpc.problem.reference.height,
+            gait: sc.gait.name().into(),
+            mpc_formulation: match sc.mpc.problem.formulation {
+                colloc::Formulation::Torso => "torso",
+                colloc::Formulation::Full => "full",
+            }
+            .into(),
+            reached_distance: matches!(r.end, End::Completed),
+            end: match r.end {
+                End::Completed => "completed",
+                End::TimeCap => "time_cap",
+                End::Fell(_) => "fell",
+                End::Interrupted => "interrupted",
+            }
+            .into(),
+            peak_cone_use_per_leg: m.peak_cone_use,
+            peak_torque_per_leg_nm: m.peak_torque.map(|t| t.amax()),
+            stances: m.stances.len(),
+            mpc_status_counts: stats.statuses.clone(),
+            estimator: sc.estimator.name().into(),
+            velocity_rmse_mps: errors.map(|e| e.velocity_rmse()),
+            height_rmse_m: errors.map(|e| e.height_rmse()),
+            attitude_rmse_deg: errors.map(|e| deg(e.attitude_rmse())),
+            position_drift_pct: errors.map(|e| e.position_drift_pct()),
+            slope_error_deg_final: errors.map(|e| deg(e.last.slope)),
+            slope_error_deg_max_after_1s: errors.map(|e| deg(e.slope_error_max_after_1s)),
+            rejected_frames: kf.map(|c| c.onboard.rejected_frames()).unwrap_or(0),
+        }
+    }
+
     /// A fixed-width table for the terminal.
     pub fn table(&self) -> String {
         let rows: Vec<(&str, String)> = vec![
@@ -128,6 +263,25 @@ impl Summary {
             ("sim / wall", format!("{:.2} s / {:.2} s", self.sim_time_s, self.wall_time_s)),
             ("real-time factor", format!("{:.2}", self.real_time_factor)),
         ];
+        let mut rows = rows;
+        rows.push(("estimator", self.estimator.clone()));
+        if let (Some(v), Some(h), Some(a)) =
+            (self.velocity_rmse_mps, self.height_rmse_m, self.attitude_rmse_deg)
+        {
+            rows.push((
+                "estimate RMSE",
+                format!("velocity {:.4} m/s, height {:.2} mm, attitude {:.3}°", v, h * 1e3, a),
+            ));
+        }
+        if let (Some(f), Some(m), Some(d)) =
+            (self.slope_error_deg_final, self.slope_error_deg_max_after_1s, self.position_drift_pct)
+        {
+            rows.push(("slope error", format!("{f:.3}° at the end, {m:.3}° max after 1 s")));
+            rows.push(("position drift", format!("{d:.2} % of the distance travelled")));
+        }
+        if self.rejected_frames > 0 {
+            rows.push(("rejected frames", format!("{}", self.rejected_frames)));
+        }
         let mut s = String::new();
         for (k, v) in rows {
             s.push_str(&format!("  {k:<22} {v}\n"));

@@ -1,25 +1,24 @@
-//! Low-level leg control at the physics rate (DESIGN §6).
+//! Low-level leg control at the physics rate (DESIGN §6), moved here from `sim`: it is what the
+//! flight controller runs every millisecond.
 //!
 //! Per leg, from a planned reference ([`LegCommand`], HROM leg coordinates):
-//! - **stance**: the planned GRF `f` (S frame, the force the ground applies on the foot) becomes
-//!   joint torques through the leg Jacobian, `τ = −J_cᵀ Rᵀ f` (the leg pushes on the ground with
-//!   `−f`; `J_c` is the Jacobian of the ball's contact point, `foot_radius` below the foot centre,
-//!   [`KneeLeg::contact_jacobian`]), plus a joint PD about the planned posture;
-//! - **swing**: a Cartesian PD on the foot relative to the hip (body frame) tracks the planned foot
-//!   path `d(q_ref)`, `ḋ = D(q_ref) q̇_ref`, mapped by `J_pᵀ`, plus a light joint PD;
+//! - **stance**: the planned GRF `f` (planning frame, the force the ground applies on the foot)
+//!   becomes joint torques through the leg Jacobian, `τ = −J_cᵀ Rᵀ f` (the leg pushes on the
+//!   ground with `−f`; `J_c` is the Jacobian of the ball's contact point, `foot_radius` below the
+//!   foot centre, [`KneeLeg::contact_jacobian`]), plus a joint PD about the planned posture;
+//! - **swing**: a Cartesian PD on the foot relative to the hip (body frame) tracks the planned
+//!   foot path `d(q_ref)`, `ḋ = D(q_ref) q̇_ref`, mapped by `J_pᵀ`, plus a light joint PD;
 //! - both: optional compensation of the leg links' own weight (`τ_g`, static, torso acceleration
 //!   neglected); torques clamped to ±`torque_max`, thrust to `‖T‖ ≤ thrust_max`.
 //!
-//! Planned leg coordinates are mapped to plant joints with [`KneeLeg::hrom_to_joints`]; an
-//! unreachable reference (r outside the thigh + shin reach) is an error, never a panic.
+//! Planned leg coordinates are mapped to joints with [`KneeLeg::hrom_to_joints`]; an unreachable
+//! reference (r outside the thigh + shin reach) is an error, never a panic.
 //! [`LegController::compute`] allocates nothing.
 #![allow(non_snake_case)]
 
-use crate::error::{check_finite, check_range, SimError};
-use crate::plant::{Measurement, Plant, PlantInput};
-use crate::projection::leg_error;
-use hrom::kinematics::KneeLeg;
-use hrom::kinematics::{foot_from_hip, foot_from_hip_jacobian};
+use crate::error::{check_finite, check_range, OnboardError};
+use crate::frame::LegJoints;
+use hrom::kinematics::{foot_from_hip, foot_from_hip_jacobian, KneeLeg};
 use hrom::{layout, Input, Params, State, N_LEGS};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -43,7 +42,7 @@ pub struct LegCommand {
     pub q_ref: Vector3<f64>,
     /// Planned HROM leg rates `(φ̇, γ̇, ṙ)` (rad/s, rad/s, m/s).
     pub qd_ref: Vector3<f64>,
-    /// Planned GRF on the foot, S frame (N). Used in stance only.
+    /// Planned GRF on the foot, planning frame (N). Used in stance only.
     pub grf_ref: Vector3<f64>,
 }
 
@@ -52,7 +51,7 @@ pub struct LegCommand {
 pub struct PlanReference {
     /// Leg commands, legs 0 FR, 1 FL, 2 HR, 3 HL.
     pub legs: [LegCommand; N_LEGS],
-    /// Planned thrust on the torso, S frame (N).
+    /// Planned thrust on the torso, planning frame (N).
     pub thrust: Vector3<f64>,
 }
 
@@ -81,20 +80,8 @@ impl PlanReference {
         r
     }
 
-    /// A reference that holds the plant standing on all four feet at leg posture `q_ref` (HROM
-    /// `(φ, γ, r)`) with thrust `thrust` (S, N): [`static_grf`] for the plant's mass and COM about
-    /// the measured contact points. Used to settle the robot before a plan starts.
-    pub fn standing(plant: &Plant, q_ref: &Vector3<f64>, thrust: &Vector3<f64>) -> Self {
-        let feet = plant.measurement().feet.map(|f| f.contact_point);
-        let grf =
-            static_grf(plant.total_mass(), &plant.com(), &feet, [true; N_LEGS], &plant.gravity_s(), thrust);
-        let mut r = Self::stand(q_ref, &grf);
-        r.thrust = *thrust;
-        r
-    }
-
-    /// Errors with [`SimError::NonFiniteCommand`] if any entry is NaN or infinite.
-    pub fn check_finite(&self) -> Result<(), SimError> {
+    /// Errors with [`OnboardError::NonFinite`] if any entry is NaN or infinite.
+    pub fn check_finite(&self) -> Result<(), OnboardError> {
         for l in &self.legs {
             check_finite("reference.q_ref", l.q_ref.as_slice())?;
             check_finite("reference.qd_ref", l.qd_ref.as_slice())?;
@@ -140,23 +127,60 @@ impl Default for LegControllerConfig {
 
 impl LegControllerConfig {
     /// Checks every gain (finite, in [0, 1e5]).
-    pub fn validate(&self) -> Result<(), SimError> {
-        let r = "[0, 1e5]";
+    pub fn validate(&self) -> Result<(), OnboardError> {
         for v in self.kp_stance {
-            check_range("leg_control.kp_stance", v, 0.0, 1e5, r)?;
+            check_range("leg_control.kp_stance", v, 0.0, 1e5)?;
         }
         for v in self.kd_stance {
-            check_range("leg_control.kd_stance", v, 0.0, 1e5, r)?;
+            check_range("leg_control.kd_stance", v, 0.0, 1e5)?;
         }
-        check_range("leg_control.kp_swing", self.kp_swing, 0.0, 1e5, r)?;
-        check_range("leg_control.kd_swing", self.kd_swing, 0.0, 1e5, r)?;
+        check_range("leg_control.kp_swing", self.kp_swing, 0.0, 1e5)?;
+        check_range("leg_control.kd_swing", self.kd_swing, 0.0, 1e5)?;
         for v in self.kp_swing_joint {
-            check_range("leg_control.kp_swing_joint", v, 0.0, 1e5, r)?;
+            check_range("leg_control.kp_swing_joint", v, 0.0, 1e5)?;
         }
         for v in self.kd_swing_joint {
-            check_range("leg_control.kd_swing_joint", v, 0.0, 1e5, r)?;
+            check_range("leg_control.kd_swing_joint", v, 0.0, 1e5)?;
         }
         Ok(())
+    }
+}
+
+/// What the leg controller needs of the robot's state: the torso attitude in the planning frame
+/// (to map planned GRFs into the body and gravity into the legs) and the joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegState {
+    /// Torso attitude `R` (body → planning frame).
+    pub rotation: Matrix3<f64>,
+    /// Joint angles per leg `(frontal, sagittal, knee)` (rad).
+    pub q: LegJoints,
+    /// Joint rates per leg (rad/s).
+    pub qd: LegJoints,
+}
+
+/// Joint torques and thrust of one tick, in the planning frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegOutput {
+    /// Joint torques per leg `(frontal, sagittal, knee)` (N·m), clamped to ±`torque_max`.
+    pub torque: LegJoints,
+    /// Thrust on the torso, planning frame (N), `‖T‖ ≤ thrust_max`.
+    pub thrust: Vector3<f64>,
+}
+
+impl Default for LegOutput {
+    fn default() -> Self {
+        Self { torque: [Vector3::zeros(); N_LEGS], thrust: Vector3::zeros() }
+    }
+}
+
+impl LegOutput {
+    /// Clamped to the limits: every joint torque to `[−torque_max, torque_max]`, the thrust to
+    /// `‖T‖ ≤ thrust_max` (scaled, direction kept).
+    pub fn clamped(&self, torque_max: f64, thrust_max: f64) -> Self {
+        let torque = self.torque.map(|t| t.map(|v| v.clamp(-torque_max, torque_max)));
+        let n = self.thrust.norm();
+        let thrust = if n > thrust_max { self.thrust * (thrust_max / n) } else { self.thrust };
+        Self { torque, thrust }
     }
 }
 
@@ -173,12 +197,12 @@ pub struct LegController {
 }
 
 impl LegController {
-    /// A controller for a plant with HROM parameters `params` (link masses, lengths, limits) and
-    /// ball feet of radius `foot_radius` (m): the stance GRF acts at the ball's contact point,
-    /// `foot_radius` below the foot centre along the slope normal.
-    pub fn new(cfg: LegControllerConfig, params: &Params, foot_radius: f64) -> Result<Self, SimError> {
+    /// A controller for a robot with parameters `params` (link masses, lengths, limits) and ball
+    /// feet of radius `foot_radius` (m): the stance GRF acts at the ball's contact point,
+    /// `foot_radius` below the foot centre along the ground normal.
+    pub fn new(cfg: LegControllerConfig, params: &Params, foot_radius: f64) -> Result<Self, OnboardError> {
         cfg.validate()?;
-        check_range("foot_radius", foot_radius, 0.0, 0.1, "[0, 0.1] m")?;
+        check_range("foot_radius", foot_radius, 0.0, 0.1)?;
         Ok(Self {
             cfg,
             geom: KneeLeg::from_params(params),
@@ -189,14 +213,19 @@ impl LegController {
         })
     }
 
-    /// A controller for `plant` (its parameters, foot radius and limits).
-    pub fn for_plant(cfg: LegControllerConfig, plant: &Plant) -> Result<Self, SimError> {
-        Self::new(cfg, plant.params(), plant.config().foot_radius)
-    }
-
     /// The gains.
     pub fn config(&self) -> &LegControllerConfig {
         &self.cfg
+    }
+
+    /// The knee-leg geometry.
+    pub fn geometry(&self) -> &KneeLeg {
+        &self.geom
+    }
+
+    /// Joint torque limit (N·m) and thrust limit (N) the output is clamped to.
+    pub fn limits(&self) -> (f64, f64) {
+        (self.torque_max, self.thrust_max)
     }
 
     /// Static joint torques that hold the leg links of a leg at `q` against gravity `g_b` (body
@@ -220,25 +249,30 @@ impl LegController {
         -Vector3::new(frontal, sagittal, kneet)
     }
 
-    /// Joint torques and thrust for one tick: `m` the (sensed) plant state, `g_s` gravity in S,
-    /// `reference` the plan sample. Writes the clamped result into `out`.
+    /// Joint torques and thrust for one tick: `s` the robot's (estimated) state, `g` gravity in
+    /// the planning frame (m/s²), `reference` the plan sample. Writes the clamped result into
+    /// `out`. A non-finite reference or a leg length beyond reach is an error and leaves `out`
+    /// as it was.
     pub fn compute(
         &self,
-        m: &Measurement,
-        g_s: &Vector3<f64>,
+        s: &LegState,
+        g: &Vector3<f64>,
         reference: &PlanReference,
-        out: &mut PlantInput,
-    ) -> Result<(), SimError> {
+        out: &mut LegOutput,
+    ) -> Result<(), OnboardError> {
         reference.check_finite()?;
-        let Rt = m.rotation.transpose();
-        let g_b = Rt * g_s;
+        let Rt = s.rotation.transpose();
+        let g_b = Rt * g;
         let contact_offset = Rt * Vector3::new(0.0, 0.0, -self.foot_radius);
         let c = &self.cfg;
+        let mut next = LegOutput::default();
         for leg in 0..N_LEGS {
             let cmd = &reference.legs[leg];
-            let (q_ref, qd_ref) =
-                self.geom.hrom_to_joints(&cmd.q_ref, &cmd.qd_ref).map_err(|e| leg_error(e, leg))?;
-            let (q, qd) = (m.q[leg], m.qd[leg]);
+            let (q_ref, qd_ref) = self
+                .geom
+                .hrom_to_joints(&cmd.q_ref, &cmd.qd_ref)
+                .map_err(|error| OnboardError::Leg { leg, error })?;
+            let (q, qd) = (s.q[leg], s.qd[leg]);
             let J = self.geom.jacobian(&q);
             let mut tau = match cmd.mode {
                 LegMode::Stance => {
@@ -262,16 +296,16 @@ impl LegController {
             if c.gravity_compensation {
                 tau += self.gravity_torque(&q, &g_b);
             }
-            out.torque[leg] = tau;
+            next.torque[leg] = tau;
         }
-        out.thrust = reference.thrust;
-        *out = out.clamped(self.torque_max, self.thrust_max);
+        next.thrust = reference.thrust;
+        *out = next.clamped(self.torque_max, self.thrust_max);
         Ok(())
     }
 }
 
-/// Weighted least-norm static GRF: forces `f_i` (S frame) on the stance feet such that
-/// `Σ f_i = −m g_S − T` and `Σ (p_f,i − c) × f_i = 0` about the COM `c` (both exact).
+/// Weighted least-norm static GRF: forces `f_i` (planning frame) on the stance feet such that
+/// `Σ f_i = −m g − T` and `Σ (p_f,i − c) × f_i = 0` about the COM `c` (both exact).
 ///
 /// The moment balance fixes how the normal load shifts between the feet (on a slope the uphill
 /// feet unload); the split of the tangential force is free. The plain least-norm solution splits
@@ -285,11 +319,11 @@ pub fn static_grf(
     com: &Vector3<f64>,
     feet: &[Vector3<f64>; N_LEGS],
     stance: [bool; N_LEGS],
-    g_s: &Vector3<f64>,
+    g: &Vector3<f64>,
     thrust: &Vector3<f64>,
 ) -> [Vector3<f64>; N_LEGS] {
     let mut b = SVector::<f64, 6>::zeros();
-    let total = -(g_s * mass) - thrust;
+    let total = -(g * mass) - thrust;
     b.fixed_rows_mut::<3>(0).copy_from(&total);
     let n_stance = stance.iter().filter(|&&s| s).count().max(1) as f64;
     let mut f_n = [total.z.abs().max(1.0) / n_stance; N_LEGS];
@@ -298,8 +332,9 @@ pub fn static_grf(
         // Scaled variables y_i = W_i^{1/2} f_i turn the weighted problem into a least-norm one,
         // W_i = diag(1/f_n,i, 1/f_n,i, 1) · f̄ (f̄ the mean load, for conditioning).
         let scale: [Matrix3<f64>; N_LEGS] = core::array::from_fn(|leg| {
-            let s_t =
-                (f_n[leg].max(0.05 * total.z.abs()).max(1e-3) / (total.z.abs().max(1.0) / n_stance)).sqrt();
+            let s_t = libm::sqrt(
+                f_n[leg].max(0.05 * total.z.abs()).max(1e-3) / (total.z.abs().max(1.0) / n_stance),
+            );
             Matrix3::from_diagonal(&Vector3::new(s_t, s_t, 1.0))
         });
         let mut A = SMatrix::<f64, 6, 12>::zeros();

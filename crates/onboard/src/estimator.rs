@@ -1,0 +1,398 @@
+//! The state estimator: what the robot knows of itself from the IMU and the joint encoders
+//! (DESIGN §8). One [`Estimator::step`] per sensor frame:
+//!
+//! 1. joint angles → rates ([`crate::joints`]), and both → HROM leg coordinates
+//!    ([`hrom::kinematics::KneeLeg::joints_to_hrom`]);
+//! 2. attitude propagated with the gyro ([`crate::attitude`]), pulled by the IMU's orientation
+//!    output if there is one;
+//! 3. the body filter ([`crate::kf`]) propagated with the accelerometer and corrected with the
+//!    legs' kinematics, stance trust from the plan's contact schedule (ramped over the first and
+//!    last `trust_ramp` of each stance, as MIT's filter does) and gated per foot;
+//! 4. the filter's velocity correction turned into the attitude's tilt correction;
+//! 5. the ground plane ([`crate::plane`]) refitted through the trusted stance footholds, the
+//!    slope frame Ŝ rebuilt on it and the filter's axes turned with it.
+//!
+//! Start-up: the first `calibration_s` of frames must come from the robot at rest (held or
+//! standing): their mean specific force levels the attitude and their mean rate is the gyro
+//! bias. From then on the estimator runs; [`Estimate::ready`] says when the plane's level prior
+//! has faded (the controller should not walk before).
+#![allow(non_snake_case)]
+
+use crate::attitude::{AttitudeFilter, AttitudeSettings};
+use crate::error::{check_range, OnboardError};
+use crate::frame::{FrameLimits, SensorFrame, N_JOINTS};
+use crate::joints::{JointFilter, JointFilterSettings};
+use crate::kf::{BodyKf, FootObservation, KfSettings};
+use crate::plan::ContactSchedule;
+use crate::plane::{GroundPlane, PlaneSettings};
+use hrom::kinematics::{foot_from_hip, KneeLeg};
+use hrom::{layout, Params, State, N_LEGS};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the estimator (TOML `[estimator]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimatorSettings {
+    /// Attitude filter.
+    pub attitude: AttitudeSettings,
+    /// Body Kalman filter.
+    pub kf: KfSettings,
+    /// Ground-plane fit.
+    pub plane: PlaneSettings,
+    /// Joint-rate filter.
+    pub joints: JointFilterSettings,
+    /// Ranges a sensor frame must respect.
+    pub frame_limits: FrameLimits,
+    /// Trust ramps in over the first and out over the last `trust_ramp` of a stance (fraction of
+    /// the stance, –). Default 0.2 (MIT).
+    pub trust_ramp: f64,
+    /// Length of the calibration at rest at start-up (s). Default 0.25.
+    pub calibration_s: f64,
+}
+
+impl Default for EstimatorSettings {
+    fn default() -> Self {
+        Self {
+            attitude: AttitudeSettings::default(),
+            kf: KfSettings::default(),
+            plane: PlaneSettings::default(),
+            joints: JointFilterSettings::default(),
+            frame_limits: FrameLimits::default(),
+            trust_ramp: 0.2,
+            calibration_s: 0.25,
+        }
+    }
+}
+
+impl EstimatorSettings {
+    /// Checks every entry; the error names the field.
+    pub fn validate(&self) -> Result<(), OnboardError> {
+        self.attitude.validate()?;
+        self.kf.validate()?;
+        self.plane.validate()?;
+        self.joints.validate()?;
+        let l = &self.frame_limits;
+        check_range("estimation.frame_limits.gyro_range", l.gyro_range, 1e-3, 1e4)?;
+        check_range("estimation.frame_limits.accel_range", l.accel_range, 1.0, 1e5)?;
+        check_range("estimation.frame_limits.joint_range", l.joint_range, 0.1, 100.0)?;
+        check_range("estimation.frame_limits.joint_rate_range", l.joint_rate_range, 0.1, 1e5)?;
+        check_range("estimation.trust_ramp", self.trust_ramp, 0.0, 0.5)?;
+        check_range("estimation.calibration_s", self.calibration_s, 1e-3, 60.0)
+    }
+}
+
+/// What the estimator knows after a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Time of the frame (s).
+    pub t: f64,
+    /// Running (calibration done).
+    pub running: bool,
+    /// Running and the plane's level prior has faded: fit to walk on.
+    pub ready: bool,
+    /// HROM state in Ŝ (ground plane z = 0 through the foot-ball centres): legs from the
+    /// encoders, attitude `R_Ŝb`, position, body rate, velocity.
+    pub x: State,
+    /// Slope θ̂ of the plane along Ŝ's x axis, for the planner's `g_S(θ̂)` (rad, [0, π]).
+    pub slope: f64,
+    /// Gravity in Ŝ (m/s²) — the full vector (its y part is nonzero only on near-level ground,
+    /// where Ŝ's x follows the heading rather than the steepest line).
+    pub gravity: Vector3<f64>,
+    /// Axes of Ŝ in O (columns x̂, ŷ, n̂).
+    pub slope_axes: Matrix3<f64>,
+    /// Attitude `R̂_Ob` (body → O).
+    pub rotation_o: Matrix3<f64>,
+    /// Body position in O (m).
+    pub position_o: Vector3<f64>,
+    /// Body velocity in O (m/s).
+    pub velocity_o: Vector3<f64>,
+    /// Height of the body COM above the plane of the foot-ball centres (m).
+    pub height: f64,
+    /// Stance trust per foot this step (–).
+    pub trust: [f64; N_LEGS],
+    /// Feet whose stance measurements were used (trusted and consistent) this step.
+    pub contact: [bool; N_LEGS],
+    /// Gyro bias estimate (rad/s, body).
+    pub gyro_bias: Vector3<f64>,
+    /// Joint angles as used (the encoders'), flat (rad).
+    pub joint_q: [f64; N_JOINTS],
+    /// Joint rates as used (the drives' or the filter's), flat (rad/s).
+    pub joint_qd: [f64; N_JOINTS],
+}
+
+impl Default for Estimate {
+    fn default() -> Self {
+        Self {
+            t: 0.0,
+            running: false,
+            ready: false,
+            x: State::zeros(),
+            slope: 0.0,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            slope_axes: Matrix3::identity(),
+            rotation_o: Matrix3::identity(),
+            position_o: Vector3::zeros(),
+            velocity_o: Vector3::zeros(),
+            height: 0.0,
+            trust: [0.0; N_LEGS],
+            contact: [false; N_LEGS],
+            gyro_bias: Vector3::zeros(),
+            joint_q: [0.0; N_JOINTS],
+            joint_qd: [0.0; N_JOINTS],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Calibration {
+    t0: f64,
+    n: u32,
+    accel: Vector3<f64>,
+    gyro: Vector3<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Running {
+    kf: BodyKf,
+    plane: GroundPlane,
+    /// Axes A of the filter = Ŝ axes in O.
+    axes: Matrix3<f64>,
+}
+
+/// The estimator. Sized once in [`Estimator::new`]; a step allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    settings: EstimatorSettings,
+    params: Params,
+    foot_radius: f64,
+    leg: KneeLeg,
+    attitude: AttitudeFilter,
+    joints: JointFilter,
+    calib: Calibration,
+    run: Option<Running>,
+    t_prev: Option<f64>,
+    est: Estimate,
+}
+
+impl Estimator {
+    /// An estimator for a robot with parameters `params` (hip offsets, leg lengths, gravity)
+    /// and ball feet of radius `foot_radius` (m).
+    pub fn new(settings: EstimatorSettings, params: &Params, foot_radius: f64) -> Result<Self, OnboardError> {
+        settings.validate()?;
+        params.validate()?;
+        check_range("foot_radius", foot_radius, 0.0, 0.1)?;
+        Ok(Self {
+            settings,
+            params: *params,
+            foot_radius,
+            leg: KneeLeg::from_params(params),
+            attitude: AttitudeFilter::new(settings.attitude),
+            joints: JointFilter::new(settings.joints),
+            calib: Calibration { t0: 0.0, n: 0, accel: Vector3::zeros(), gyro: Vector3::zeros() },
+            run: None,
+            t_prev: None,
+            est: Estimate::default(),
+        })
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &EstimatorSettings {
+        &self.settings
+    }
+
+    /// The latest estimate.
+    pub fn estimate(&self) -> &Estimate {
+        &self.est
+    }
+
+    /// Stance trust of a leg from the schedule at `t` (ramps at both ends of the stance).
+    fn trust(&self, schedule: &ContactSchedule, leg: usize, t: f64) -> f64 {
+        let Some(s) = schedule.stance_progress(leg, t) else { return 0.0 };
+        let ramp = self.settings.trust_ramp;
+        if ramp <= 0.0 {
+            return 1.0;
+        }
+        (s / ramp).min((1.0 - s) / ramp).clamp(0.0, 1.0)
+    }
+
+    /// One step with `frame` (already checked, see [`SensorFrame::check`]) and the contact
+    /// schedule of the active plan (`ContactSchedule::STAND` while standing). Errors leave the
+    /// estimate as it was: a frame whose time does not advance, or a leg posture the kinematics
+    /// cannot map.
+    pub fn step(
+        &mut self,
+        frame: &SensorFrame,
+        schedule: &ContactSchedule,
+    ) -> Result<&Estimate, OnboardError> {
+        let dt = match self.t_prev {
+            None => 0.0,
+            Some(tp) if frame.t > tp => frame.t - tp,
+            Some(tp) => return Err(OnboardError::Time { t: frame.t, previous: tp }),
+        };
+        // legs first (they can fail: then nothing of the state has moved yet); the encoders'
+        // angles as they are (a count is 0.38 mrad), their rates filtered unless the drives
+        // report them
+        let mut joints = self.joints;
+        let qd: [f64; N_JOINTS] = match frame.qd {
+            Some(v) => v,
+            None => *joints.update(&frame.q, dt.max(1e-6)).1,
+        };
+        let q = &frame.q;
+        let mut qh = [Vector3::zeros(); N_LEGS];
+        let mut qhd = [Vector3::zeros(); N_LEGS];
+        let qj: [Vector3<f64>; N_LEGS] =
+            core::array::from_fn(|leg| Vector3::new(q[3 * leg], q[3 * leg + 1], q[3 * leg + 2]));
+        let qdj: [Vector3<f64>; N_LEGS] =
+            core::array::from_fn(|leg| Vector3::new(qd[3 * leg], qd[3 * leg + 1], qd[3 * leg + 2]));
+        for leg in 0..N_LEGS {
+            let (a, b) = self
+                .leg
+                .joints_to_hrom(&qj[leg], &qdj[leg])
+                .map_err(|error| OnboardError::Leg { leg, error })?;
+            qh[leg] = a;
+            qhd[leg] = b;
+        }
+        self.joints = joints;
+        self.est.joint_q = frame.q;
+        self.est.joint_qd = qd;
+        self.t_prev = Some(frame.t);
+        let f_b = frame.imu.accel;
+        let gyro = frame.imu.gyro;
+        if self.run.is_none() {
+            let c = &mut self.calib;
+            if c.n == 0 {
+                c.t0 = frame.t;
+            }
+            c.n += 1;
+            c.accel += f_b;
+            c.gyro += gyro;
+            let n = f64::from(c.n);
+            self.attitude.init_at_rest(&(c.accel / n), &(c.gyro / n));
+            if frame.t - c.t0 + 0.5 * dt >= self.settings.calibration_s {
+                self.start(&qh);
+            }
+            self.fill(frame.t, &qh, &qhd, &gyro, [0.0; N_LEGS]);
+            return Ok(&self.est);
+        }
+        // 2. attitude
+        self.attitude.predict(&gyro, dt);
+        if let Some(quat) = frame.imu.quat {
+            self.attitude.correct_orientation(&quat, dt);
+        }
+        let omega = self.attitude.omega(&gyro);
+        let trust: [f64; N_LEGS] = core::array::from_fn(|leg| self.trust(schedule, leg, frame.t));
+        let g_o = Vector3::new(0.0, 0.0, -self.params.gravity);
+        let r_ob = *self.attitude.rotation();
+        let run = self.run.as_mut().ok_or(OnboardError::Plan { reason: "estimator not started" })?;
+        // 3. body filter in the A (= Ŝ) axes
+        let axes = run.axes;
+        let a_a = axes.transpose() * (r_ob * f_b + g_o);
+        run.kf.predict(&a_a, &trust, dt);
+        let r_ab = axes.transpose() * r_ob;
+        // A standing ball foot rolls: its centre moves with the shin, its contact point (the
+        // material point `foot_radius` below the centre along the ground normal) does not. The
+        // body velocity it implies is that of the contact point (measured in the plant: the
+        // centre of a stance foot creeps at 7 % of the body speed).
+        let offset_b = r_ab.transpose() * Vector3::new(0.0, 0.0, -self.foot_radius);
+        let obs: [FootObservation; N_LEGS] = core::array::from_fn(|leg| {
+            let l = self.params.hip_offset[leg] + foot_from_hip(&qh[leg]);
+            let jc = self.leg.contact_jacobian(&qj[leg], &offset_b);
+            let dl = omega.cross(&(l + offset_b)) + jc * qdj[leg];
+            FootObservation { position: r_ab * l, velocity: r_ab * dl, trust: trust[leg] }
+        });
+        let plane_z = if run.plane.settled() { Some(run.plane.offset()) } else { None };
+        run.kf.update(&obs, plane_z);
+        // 4. tilt from the leg odometry: the trusted, accepted stance feet's body velocity
+        let accepted = run.kf.accepted();
+        let (mut v_b, mut w) = (Vector3::zeros(), 0.0);
+        for leg in 0..N_LEGS {
+            if accepted[leg] {
+                v_b -= r_ab.transpose() * obs[leg].velocity * trust[leg];
+                w += trust[leg];
+            }
+        }
+        if dt > 0.0 {
+            let v_b = (w > 1e-9).then(|| v_b / w);
+            self.attitude.aid(&f_b, &g_o, v_b.as_ref(), dt);
+        }
+        // 5. plane and Ŝ
+        run.plane.decay(dt);
+        for leg in 0..N_LEGS {
+            if accepted[leg] {
+                run.plane.add(&(axes * run.kf.foot(leg)), trust[leg] * dt);
+            }
+        }
+        run.plane.refit(&(axes * run.kf.position()));
+        let new_axes = run.plane.slope_axes(&Vector3::x());
+        run.kf.rotate(&(new_axes.transpose() * axes));
+        run.axes = new_axes;
+        self.fill(frame.t, &qh, &qhd, &gyro, trust);
+        self.est.contact = accepted;
+        Ok(&self.est)
+    }
+
+    /// Ends the calibration: filter, plane and axes from the levelled attitude and the feet.
+    fn start(&mut self, qh: &[Vector3<f64>; N_LEGS]) {
+        let r = *self.attitude.rotation();
+        let feet: [Vector3<f64>; N_LEGS] =
+            core::array::from_fn(|leg| r * (self.params.hip_offset[leg] + foot_from_hip(&qh[leg])));
+        let centroid = feet.iter().sum::<Vector3<f64>>() / N_LEGS as f64;
+        let mut plane = GroundPlane::new(self.settings.plane, &centroid);
+        for f in &feet {
+            plane.add(f, 1e-3);
+        }
+        plane.refit(&Vector3::zeros());
+        let axes = plane.slope_axes(&Vector3::x());
+        let feet_a = feet.map(|f| axes.transpose() * f);
+        self.run =
+            Some(Running { kf: BodyKf::new(self.settings.kf, &Vector3::zeros(), &feet_a), plane, axes });
+    }
+
+    /// Writes the estimate from the current filter states.
+    fn fill(
+        &mut self,
+        t: f64,
+        qh: &[Vector3<f64>; N_LEGS],
+        qhd: &[Vector3<f64>; N_LEGS],
+        gyro: &Vector3<f64>,
+        trust: [f64; N_LEGS],
+    ) {
+        let r_ob = *self.attitude.rotation();
+        let g_o = Vector3::new(0.0, 0.0, -self.params.gravity);
+        let e = &mut self.est;
+        e.t = t;
+        e.rotation_o = r_ob;
+        e.trust = trust;
+        e.gyro_bias = *self.attitude.bias();
+        let omega = self.attitude.omega(gyro);
+        let (axes, p_o, v_o, d, ready) = match &self.run {
+            Some(run) => (
+                run.axes,
+                run.axes * run.kf.position(),
+                run.axes * run.kf.velocity(),
+                run.plane.offset(),
+                run.plane.settled(),
+            ),
+            None => (Matrix3::identity(), Vector3::zeros(), Vector3::zeros(), 0.0, false),
+        };
+        e.running = self.run.is_some();
+        e.ready = e.running && ready;
+        e.slope_axes = axes;
+        e.position_o = p_o;
+        e.velocity_o = v_o;
+        e.gravity = axes.transpose() * g_o;
+        e.slope = libm::atan2(-e.gravity.x, -e.gravity.z).clamp(0.0, core::f64::consts::PI);
+        let p_s = axes.transpose() * p_o - Vector3::new(0.0, 0.0, d);
+        e.height = p_s.z;
+        let x = &mut e.x;
+        for leg in 0..N_LEGS {
+            layout::set_leg_q(x, leg, &qh[leg]);
+            layout::set_leg_qd(x, leg, &qhd[leg]);
+        }
+        layout::set_rotation(x, &(axes.transpose() * r_ob));
+        layout::set_position(x, &p_s);
+        layout::set_omega(x, &omega);
+        layout::set_velocity(x, &(axes.transpose() * v_o));
+    }
+}

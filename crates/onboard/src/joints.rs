@@ -1,0 +1,97 @@
+//! Joint rates from the encoders: a per-joint α–β tracker (the steady-state Kalman filter of a
+//! constant-velocity model). The encoders give angles only, quantised to 2π/2¹⁴ = 0.38 mrad; a
+//! plain difference at 1 kHz would jump by 0.38 rad/s per count. The tracker's two poles sit at
+//! `bandwidth` (critically damped): `α = 2 ζ ω Δt`, `β = (ω Δt)²` with ζ = 1.
+use crate::error::{check_range, OnboardError};
+use crate::frame::N_JOINTS;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the joint-rate filter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct JointFilterSettings {
+    /// Tracker bandwidth ω (Hz): higher follows faster swings, lower rejects more quantisation
+    /// noise. Default 40.
+    pub bandwidth_hz: f64,
+}
+
+impl Default for JointFilterSettings {
+    fn default() -> Self {
+        Self { bandwidth_hz: 40.0 }
+    }
+}
+
+impl JointFilterSettings {
+    /// Checks the bandwidth (finite, in [1, 100] Hz: the α–β tracker is stable for
+    /// `β < 4 − 2α`, i.e. ω Δt < 0.73; at 1 kHz 100 Hz gives ω Δt = 0.63).
+    pub fn validate(&self) -> Result<(), OnboardError> {
+        check_range("estimation.joints.bandwidth_hz", self.bandwidth_hz, 1.0, 100.0)
+    }
+}
+
+/// α–β trackers of the 12 joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointFilter {
+    omega: f64,
+    q: [f64; N_JOINTS],
+    qd: [f64; N_JOINTS],
+    started: bool,
+}
+
+impl JointFilter {
+    /// A filter with the given settings; the first [`Self::update`] initialises it at rest.
+    pub fn new(s: JointFilterSettings) -> Self {
+        Self {
+            omega: 2.0 * core::f64::consts::PI * s.bandwidth_hz,
+            q: [0.0; N_JOINTS],
+            qd: [0.0; N_JOINTS],
+            started: false,
+        }
+    }
+
+    /// Takes one encoder sample `q` (rad) after a step `dt` (s); returns the filtered angles and
+    /// rates (rad, rad/s).
+    pub fn update(&mut self, q: &[f64; N_JOINTS], dt: f64) -> (&[f64; N_JOINTS], &[f64; N_JOINTS]) {
+        if !self.started {
+            self.q = *q;
+            self.qd = [0.0; N_JOINTS];
+            self.started = true;
+            return (&self.q, &self.qd);
+        }
+        // capped inside the stability region for a longer step than the rate was validated for
+        let w = (self.omega * dt).min(0.63);
+        let (alpha, beta) = (2.0 * w, w * w);
+        for i in 0..N_JOINTS {
+            let pred = self.q[i] + self.qd[i] * dt;
+            let r = q[i] - pred;
+            self.q[i] = pred + alpha * r;
+            self.qd[i] += beta / dt * r;
+        }
+        (&self.q, &self.qd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A joint moving at constant rate, seen through a 14-bit encoder: the tracker's rate
+    /// converges to the true rate within a fraction of the quantisation step per sample.
+    #[test]
+    fn tracks_a_ramp_through_quantisation() {
+        let lsb = 2.0 * core::f64::consts::PI / 16384.0;
+        let mut f = JointFilter::new(JointFilterSettings::default());
+        let (rate, dt) = (1.3, 1e-3);
+        let mut worst: f64 = 0.0;
+        for k in 0..2000 {
+            let q_true = 0.2 + rate * k as f64 * dt;
+            let q = [libm::round(q_true / lsb) * lsb; N_JOINTS];
+            let (_, qd) = f.update(&q, dt);
+            if k > 500 {
+                worst = worst.max((qd[0] - rate).abs());
+            }
+        }
+        // a count every 0.3 ms of motion; the 40 Hz tracker keeps the rate error below 0.1 rad/s
+        assert!(worst < 0.1, "rate error {worst}");
+    }
+}

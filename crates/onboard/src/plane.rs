@@ -1,0 +1,236 @@
+//! The ground plane under the robot, fitted through its recent stance footholds, and the
+//! estimated slope frame Ŝ built on it (DESIGN §8).
+//!
+//! Each step every trusted stance foot adds its position (O frame, from the body filter) with
+//! weight `trust · Δt` to exponentially forgotten moments (time constant `memory_s`): weight
+//! `W`, first moment `S₁`, second moment `S₂`. The plane's normal `n̂` is the eigenvector of the
+//! smallest eigenvalue of the weighted scatter `C = S₂/W − μ μᵀ` (`μ = S₁/W`), found by one
+//! inverse iteration per step from the last normal; its offset `d̂ = n̂ · μ` (plane
+//! `n̂ · p = d̂`). Walls and overhangs need no special case: the normal may point anywhere.
+//!
+//! **Prior.** On start-up nobody tells the robot the slope: the fit starts from θ̂ = 0 (normal
+//! along gravity), held by the term `w₀(t) (I − e_z e_zᵀ)` added to `C`, which penalises tilting
+//! the normal away from vertical, with `w₀(t) = prior_weight · exp(−t / prior_s)`. Once the
+//! robot has stood a few `prior_s` on its four feet, the footholds decide.
+//!
+//! **Ŝ.** z along `n̂`, x up the plane's steepest line (`e_z` projected on the plane); on ground
+//! within `heading_blend_deg` of level, where the steepest line is not defined (noise turns it
+//! at will), x blends into O's x axis projected on the plane (the heading at start-up), so the
+//! walking direction on flat ground stays put. θ̂ = angle(n̂, e_z) ∈ [0, π].
+use crate::error::{check_range, OnboardError};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the plane fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlaneSettings {
+    /// Memory of the foothold moments (s): footholds older than a few of these no longer count.
+    /// Default 1.0 (two trot periods).
+    pub memory_s: f64,
+    /// Initial weight of the level prior (m²; compare with the footholds' spread, ≈ 0.04 m²
+    /// along the body). Default 1.
+    pub prior_weight: f64,
+    /// Decay time of the level prior (s). Default 0.025.
+    pub prior_s: f64,
+    /// Below this slope the x axis of Ŝ blends into the start-up heading (deg). Default 3.
+    pub heading_blend_deg: f64,
+}
+
+impl Default for PlaneSettings {
+    fn default() -> Self {
+        Self { memory_s: 1.0, prior_weight: 1.0, prior_s: 0.025, heading_blend_deg: 3.0 }
+    }
+}
+
+impl PlaneSettings {
+    /// Checks every entry.
+    pub fn validate(&self) -> Result<(), OnboardError> {
+        check_range("estimation.plane.memory_s", self.memory_s, 1e-3, 1e3)?;
+        check_range("estimation.plane.prior_weight", self.prior_weight, 0.0, 1e6)?;
+        check_range("estimation.plane.prior_s", self.prior_s, 1e-4, 1e3)?;
+        check_range("estimation.plane.heading_blend_deg", self.heading_blend_deg, 0.0, 45.0)
+    }
+}
+
+/// The fitted plane `n̂ · p = d̂` (O frame) and its moments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundPlane {
+    s: PlaneSettings,
+    w: f64,
+    s1: Vector3<f64>,
+    s2: Matrix3<f64>,
+    prior: f64,
+    n: Vector3<f64>,
+    d: f64,
+}
+
+impl GroundPlane {
+    /// A plane through `point` (O frame, m) with the level prior at full weight.
+    pub fn new(s: PlaneSettings, point: &Vector3<f64>) -> Self {
+        Self {
+            s,
+            w: 0.0,
+            s1: Vector3::zeros(),
+            s2: Matrix3::zeros(),
+            prior: s.prior_weight,
+            n: Vector3::z(),
+            d: point.z,
+        }
+    }
+
+    /// Unit normal `n̂` (O frame).
+    pub fn normal(&self) -> &Vector3<f64> {
+        &self.n
+    }
+
+    /// Offset `d̂` (m): the plane is `n̂ · p = d̂`.
+    pub fn offset(&self) -> f64 {
+        self.d
+    }
+
+    /// Slope angle θ̂ = angle(n̂, e_z) (rad, [0, π]).
+    pub fn slope(&self) -> f64 {
+        libm::acos(self.n.z.clamp(-1.0, 1.0))
+    }
+
+    /// Whether the level prior has faded (weight below 1e-4 m², ≈ 9 `prior_s` after start-up
+    /// with the defaults) and footholds carry the fit.
+    pub fn settled(&self) -> bool {
+        self.prior < 1e-4 && self.w > 0.0
+    }
+
+    /// Signed distance of `p` (O frame, m) above the plane (m).
+    pub fn height(&self, p: &Vector3<f64>) -> f64 {
+        self.n.dot(p) - self.d
+    }
+
+    /// Forgets by one step `dt` (s): the moments decay with `memory_s`, the prior with `prior_s`.
+    pub fn decay(&mut self, dt: f64) {
+        let f = libm::exp(-dt / self.s.memory_s);
+        self.w *= f;
+        self.s1 *= f;
+        self.s2 *= f;
+        self.prior *= libm::exp(-dt / self.s.prior_s);
+    }
+
+    /// Adds a foothold `p` (O frame, m) with weight `w` (s).
+    pub fn add(&mut self, p: &Vector3<f64>, w: f64) {
+        if w > 0.0 {
+            self.w += w;
+            self.s1 += p * w;
+            self.s2 += p * p.transpose() * w;
+        }
+    }
+
+    /// Re-fits the plane: one inverse iteration for the normal from the last one, oriented
+    /// towards `above` (a point known to be above the ground, e.g. the body), and the offset.
+    /// Without footholds yet it keeps the prior (level through its start point).
+    pub fn refit(&mut self, above: &Vector3<f64>) {
+        if self.w <= 1e-9 {
+            return;
+        }
+        let mu = self.s1 / self.w;
+        let c = self.s2 / self.w - mu * mu.transpose();
+        let ez = Vector3::z();
+        let m = c + (Matrix3::identity() - ez * ez.transpose()) * self.prior + Matrix3::identity() * 1e-12;
+        if let Some(inv) = m.try_inverse() {
+            // two iterations: the eigen-gap is large (in-plane spread ≫ normal scatter)
+            let mut n = self.n;
+            for _ in 0..2 {
+                let v = inv * n;
+                let norm = v.norm();
+                if norm.is_finite() && norm > 0.0 {
+                    n = v / norm;
+                }
+            }
+            if n.dot(&(above - mu)) < 0.0 {
+                n = -n;
+            }
+            self.n = n;
+        }
+        self.d = self.n.dot(&mu);
+    }
+
+    /// Axes of Ŝ in O (columns x̂, ŷ, n̂): x up the steepest line, blended into `heading` (a
+    /// horizontal unit vector, O frame) near level (module docs).
+    pub fn slope_axes(&self, heading: &Vector3<f64>) -> Matrix3<f64> {
+        let n = self.n;
+        let up = Vector3::z() - n * n.z; // |up| = sin θ̂
+        let hp = heading - n * n.dot(heading);
+        let sb = libm::sin(self.s.heading_blend_deg.to_radians());
+        let blend = (sb - up.norm()).max(0.0);
+        let hn = hp.norm();
+        let mut x = up + if hn > 1e-9 { hp * (blend / hn) } else { hp };
+        if x.norm() < 1e-9 {
+            // upside-down ceiling with the heading along the normal: any in-plane axis
+            x = n.cross(&Vector3::y());
+        }
+        let x = x.normalize();
+        let y = n.cross(&x);
+        Matrix3::from_columns(&[x, y, n])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Four footholds on a 45° plane after the prior has decayed: the plane exactly.
+    #[test]
+    fn plane_through_four_footholds() {
+        let th: f64 = 45f64.to_radians();
+        // plane through the origin rising along +x: normal (−sin θ, 0, cos θ)
+        let along = Vector3::new(th.cos(), 0.0, th.sin());
+        let feet = [(0.2, -0.06), (0.2, 0.06), (-0.2, -0.06), (-0.2, 0.06)]
+            .map(|(a, b): (f64, f64)| along * a + Vector3::y() * b + Vector3::new(0.0, 0.0, -0.3));
+        let mut g = GroundPlane::new(PlaneSettings::default(), &Vector3::new(0.0, 0.0, -0.3));
+        assert_eq!(g.slope(), 0.0);
+        let body = Vector3::new(0.0, 0.0, 0.0);
+        for _ in 0..500 {
+            g.decay(1e-3);
+            for f in &feet {
+                g.add(f, 1e-3);
+            }
+            g.refit(&body);
+        }
+        assert!((g.slope() - th).abs() < 1e-6, "θ̂ = {}", g.slope().to_degrees());
+        let n_true = Vector3::new(-th.sin(), 0.0, th.cos());
+        assert!((g.normal() - n_true).norm() < 1e-6);
+        // the remnant of the prior (e^{-20} after 0.5 s) tilts the normal by ~1e-8 rad
+        assert!(g.height(&feet[0]).abs() < 1e-8, "{}", g.height(&feet[0]));
+        // Ŝ: x up the slope, z the normal
+        let axes = g.slope_axes(&Vector3::x());
+        assert!((axes.column(0) - along).norm() < 1e-6 && (axes.column(2) - n_true).norm() < 1e-6);
+    }
+
+    /// Walls and overhangs: the normal turns past horizontal.
+    #[test]
+    fn plane_of_an_overhang() {
+        let th: f64 = 120f64.to_radians();
+        let along = Vector3::new(th.cos(), 0.0, th.sin());
+        let n_true = Vector3::new(-th.sin(), 0.0, th.cos());
+        let feet = [(0.2, -0.06), (0.2, 0.06), (-0.2, -0.06), (-0.2, 0.06)]
+            .map(|(a, b): (f64, f64)| along * a + Vector3::y() * b - n_true * 0.3);
+        let mut g = GroundPlane::new(PlaneSettings::default(), &feet[0]);
+        for _ in 0..500 {
+            g.decay(1e-3);
+            for f in &feet {
+                g.add(f, 1e-3);
+            }
+            g.refit(&Vector3::zeros());
+        }
+        assert!((g.slope() - th).abs() < 1e-6, "θ̂ = {}", g.slope().to_degrees());
+        assert!((g.height(&Vector3::zeros()) - 0.3).abs() < 1e-9);
+        let axes = g.slope_axes(&Vector3::x());
+        assert!((axes.column(0) - along).norm() < 1e-6);
+    }
+
+    /// On level ground Ŝ's x is the heading, not the (undefined) steepest line.
+    #[test]
+    fn level_ground_keeps_the_heading() {
+        let g = GroundPlane::new(PlaneSettings::default(), &Vector3::zeros());
+        let axes = g.slope_axes(&Vector3::x());
+        assert!((axes - Matrix3::identity()).norm() < 1e-12);
+    }
+}

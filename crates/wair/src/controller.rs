@@ -1,0 +1,265 @@
+//! The controller the closed loop runs, in one of two modes (`Scenario::estimator`):
+//!
+//! - **`kf`** (default) — Husky's: the sensor model samples the plant ([`sim::SensorModel`]), the
+//!   onboard controller estimates its state and slope from those frames alone and turns the
+//!   active plan into joint torques and a body-frame thrust ([`onboard::Onboard`]). The plant's
+//!   truth feeds the estimation metrics only ([`sim::EstimateErrors`]).
+//! - **`truth`** — the comparison ("cheater") mode of earlier revisions: the MPC and the leg
+//!   controller get the plant's true state in S (plus the optional white noise of
+//!   `[plant.noise]`) and the true slope.
+use crate::scenario::{Estimator, Scenario};
+use crate::RunError;
+use hrom::{Params, State, N_LEGS};
+use onboard::{ActivePlan, LegController, LegMode, Onboard, OnboardSettings};
+use sim::{EstimateErrors, Measurement, Plant, PlantInput, SensorModel};
+
+/// The `kf` controller: sensors, onboard estimator + legs, and the error bookkeeping.
+pub(crate) struct KfController {
+    pub(crate) onboard: Onboard,
+    sensors: SensorModel,
+    pub(crate) errors: Option<EstimateErrors>,
+    hold_s: f64,
+}
+
+/// The `truth` controller: the onboard leg controller on the true (or noisy) state; in
+/// `shadow` mode with the onboard estimator alongside, scored but unused.
+pub(crate) struct TruthController {
+    legs: LegController,
+    m: Measurement,
+    shadow: Option<Box<KfController>>,
+}
+
+/// One of the two modes.
+pub(crate) enum Controller {
+    Truth(TruthController),
+    Kf(Box<KfController>),
+}
+
+impl Controller {
+    pub(crate) fn new(sc: &Scenario, plant: &Plant) -> Result<Self, RunError> {
+        let params = plant.params();
+        let foot_radius = plant.config().foot_radius;
+        let kf = || -> Result<Box<KfController>, RunError> {
+            let settings = OnboardSettings {
+                estimator: sc.estimation,
+                leg_control: sc.leg_control,
+                foot_radius,
+                thrust: sc.thrust,
+                ..OnboardSettings::default()
+            };
+            Ok(Box::new(KfController {
+                onboard: Onboard::new(settings, params)?,
+                sensors: SensorModel::new(sc.sensors, sc.seed)?,
+                errors: None,
+                hold_s: sc.startup_hold_s,
+            }))
+        };
+        let truth = |shadow| -> Result<Self, RunError> {
+            Ok(Controller::Truth(TruthController {
+                legs: LegController::new(sc.leg_control, params, foot_radius)?,
+                m: *plant.measurement(),
+                shadow,
+            }))
+        };
+        match sc.estimator {
+            Estimator::Truth => truth(None),
+            Estimator::Shadow => truth(Some(kf()?)),
+            Estimator::Kf => Ok(Controller::Kf(kf()?)),
+        }
+    }
+
+    /// Before release (t < 0): the state the MPC's initialisation solve starts from, and the
+    /// slope to plan on (`None`: the planner keeps its configured slope — the truth mode).
+    /// In `kf` mode the robot is held still for `startup_hold_s` while the estimator calibrates
+    /// at rest and fits the ground under its feet from the level prior; the plant does not step.
+    pub(crate) fn start(&mut self, plant: &mut Plant) -> Result<(State, Option<f64>), RunError> {
+        match self {
+            Controller::Truth(c) => {
+                if let Some(k) = c.shadow.as_mut() {
+                    k.start(plant)?;
+                }
+                c.m = plant.sense();
+                let mut x = State::zeros();
+                plant.truth_estimate(&c.m, &mut x)?;
+                Ok((x, None))
+            }
+            Controller::Kf(c) => c.start(plant),
+        }
+    }
+
+    /// What the controller learns of the plant at the start of a step.
+    pub(crate) fn observe(&mut self, plant: &mut Plant, active: &ActivePlan) -> Result<(), RunError> {
+        match self {
+            Controller::Truth(c) => {
+                if let Some(k) = c.shadow.as_mut() {
+                    k.observe(plant, active);
+                }
+                c.m = plant.sense();
+            }
+            Controller::Kf(c) => c.observe(plant, active),
+        }
+        Ok(())
+    }
+
+    /// The MPC's input at an MPC tick: the state estimate (HROM, planning frame) and the slope.
+    pub(crate) fn estimate(&self, plant: &Plant) -> Result<(State, Option<f64>), RunError> {
+        match self {
+            Controller::Truth(c) => {
+                let mut x = State::zeros();
+                plant.truth_estimate(&c.m, &mut x)?;
+                Ok((x, None))
+            }
+            Controller::Kf(c) => {
+                let e = c.onboard.estimate();
+                Ok((e.x, Some(e.slope)))
+            }
+        }
+    }
+
+    /// The plant's input for this step from the active plan, and the plan's contact flags.
+    pub(crate) fn act(
+        &mut self,
+        plant: &Plant,
+        active: &ActivePlan,
+        params: &Params,
+        thrust: bool,
+        input: &mut PlantInput,
+    ) -> Result<[bool; N_LEGS], RunError> {
+        match self {
+            Controller::Truth(c) => {
+                let reference = active
+                    .reference(plant.time(), params, thrust)
+                    .ok_or(RunError::StartUp { reason: "no plan is active" })?;
+                sim::control_on_truth(&c.legs, &c.m, &plant.gravity_s(), &reference, input)?;
+                Ok(reference.legs.map(|l| l.mode == LegMode::Stance))
+            }
+            Controller::Kf(c) => {
+                // a rejected frame holds the previous command (counted in the summary)
+                let step = c.onboard.act(active);
+                *input = PlantInput::from_command(&step.command, &plant.measurement().rotation);
+                Ok(c.onboard.reference().legs.map(|l| l.mode == LegMode::Stance))
+            }
+        }
+    }
+
+    /// The onboard estimator's parts, if one runs (`kf`, or alongside in `shadow`).
+    pub(crate) fn kf(&self) -> Option<&KfController> {
+        match self {
+            Controller::Kf(c) => Some(c),
+            Controller::Truth(c) => c.shadow.as_deref(),
+        }
+    }
+}
+
+impl KfController {
+    /// The robot held still for `hold_s` while the estimator calibrates and settles (module docs
+    /// of [`Controller::start`]).
+    fn start(&mut self, plant: &mut Plant) -> Result<(State, Option<f64>), RunError> {
+        let dt = plant.dt();
+        let n = (self.hold_s / dt).round() as i64;
+        let none = ActivePlan::default();
+        for k in (1..=n).rev() {
+            let frame = self.sensors.sample(plant, plant.measurement(), -(k as f64) * dt, 0.0);
+            // a rejected frame is counted (summary) and the next one used
+            let _ = self.onboard.observe(&frame, &none);
+        }
+        let e = self.onboard.estimate();
+        if !e.ready {
+            return Err(RunError::StartUp {
+                reason: "the estimator did not settle during startup_hold_s (calibration and the plane's prior need ≈ 0.5 s)",
+            });
+        }
+        self.errors =
+            Some(EstimateErrors::new(plant.measurement(), plant.slope(), plant.config().foot_radius));
+        Ok((e.x, Some(e.slope)))
+    }
+
+    /// One sensor frame of the plant's current state through the estimator, scored.
+    fn observe(&mut self, plant: &Plant, active: &ActivePlan) {
+        let truth = *plant.measurement();
+        let frame = self.sensors.sample(plant, &truth, plant.time(), plant.dt());
+        // a rejected frame is counted by the onboard controller and holds its command
+        if self.onboard.observe(&frame, active).is_ok() {
+            if let Some(err) = self.errors.as_mut() {
+                err.update(self.onboard.estimate(), &truth);
+                debug_dump(&err.last, self.onboard.estimate(), &truth);
+            }
+        }
+    }
+}
+
+fn debug_dump(s: &sim::StepErrors, e: &onboard::Estimate, m: &Measurement) {
+    let (mut fv, mut nf) = (nalgebra::Vector3::zeros(), 0.0);
+    for f in &m.feet {
+        if f.contact && f.normal_force > 2.0 {
+            fv += f.velocity;
+            nf += 1.0;
+        }
+    }
+    if nf > 0.0 {
+        fv /= nf;
+    }
+    let p = hrom::Params::husky();
+    let kl = hrom::kinematics::KneeLeg::from_params(&p);
+    let (mut vk, mut nk) = (nalgebra::Vector3::zeros(), 0.0);
+    let (mut vke, mut nke) = (nalgebra::Vector3::zeros(), 0.0);
+    for leg in 0..4 {
+        if m.feet[leg].contact && m.feet[leg].normal_force > 2.0 {
+            let (qh, qhd) = kl.joints_to_hrom(&m.q[leg], &m.qd[leg]).unwrap();
+            let l = p.hip_offset[leg] + hrom::kinematics::foot_from_hip(&qh);
+            vk -= m.rotation * (m.omega.cross(&l) + hrom::kinematics::foot_from_hip_jacobian(&qh) * qhd);
+            nk += 1.0;
+            // the estimator's joint rates
+            let qe =
+                nalgebra::Vector3::new(e.joint_q[3 * leg], e.joint_q[3 * leg + 1], e.joint_q[3 * leg + 2]);
+            let qde =
+                nalgebra::Vector3::new(e.joint_qd[3 * leg], e.joint_qd[3 * leg + 1], e.joint_qd[3 * leg + 2]);
+            let (qh, qhd) = kl.joints_to_hrom(&qe, &qde).unwrap();
+            let l = p.hip_offset[leg] + hrom::kinematics::foot_from_hip(&qh);
+            vke -= m.rotation * (m.omega.cross(&l) + hrom::kinematics::foot_from_hip_jacobian(&qh) * qhd);
+            nke += 1.0;
+        }
+    }
+    if nk > 0.0 {
+        vk /= nk;
+        vke /= nke;
+    }
+    use std::io::Write;
+    thread_local! { static F: std::cell::RefCell<Option<std::fs::File>> = std::cell::RefCell::new(std::env::var("WAIR_EST_DUMP").ok().map(|p| std::fs::File::create(p).unwrap())); }
+    F.with(|f| {
+        if let Some(f) = f.borrow_mut().as_mut() {
+            let _ = writeln!(
+                f,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                s.t,
+                s.velocity,
+                s.height,
+                s.attitude.to_degrees(),
+                s.slope.to_degrees(),
+                s.position,
+                s.roll_pitch_true[0],
+                s.roll_pitch_true[1],
+                s.roll_pitch[0],
+                s.roll_pitch[1],
+                s.velocity_true.x,
+                s.velocity_true.z,
+                e.velocity_o.x,
+                e.velocity_o.z,
+                e.trust.iter().sum::<f64>(),
+                e.contact.iter().filter(|c| **c).count(),
+                e.gyro_bias.norm(),
+                fv.x,
+                fv.z,
+                m.velocity.x,
+                m.velocity.z,
+                vk.x,
+                vk.z,
+                vke.x,
+                vke.z,
+                0,
+                0,
+                0
+            );
+        }
+    });
+}

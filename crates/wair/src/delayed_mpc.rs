@@ -1,0 +1,120 @@
+//! The MPC on its own thread — the companion computer of the robot. The closed loop hands it an
+//! estimate at each MPC tick and collects the plan one period later (the computational delay,
+//! DESIGN §6), or at once without the delay. The worker owns the [`Mpc`]; the plan comes back
+//! through one preallocated slot that is copied into, not cloned, so a tick allocates no plan.
+//! The plan does not depend on the thread's timing: results are bit-identical to a sequential
+//! run.
+use crate::RunError;
+use colloc::{CollocError, Mpc, Plan};
+use hrom::State;
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+
+/// One request: plan from `x` at time `t` (s), on the slope `slope` (rad) if given.
+struct Job {
+    t: f64,
+    x: State,
+    slope: Option<f64>,
+}
+
+/// The worker's answer: the tick time and whether the plan in the slot is new.
+type Done = (f64, Result<(), CollocError>);
+
+/// Copies `src` into `dst` field by field, reusing `dst`'s buffers (no allocation once the two
+/// have the same number of knots).
+pub fn copy_plan(dst: &mut Plan, src: &Plan) {
+    dst.t.clone_from(&src.t);
+    dst.x.clone_from(&src.x);
+    dst.u.clone_from(&src.u);
+    dst.xdot.clone_from(&src.xdot);
+    dst.stance.clone_from(&src.stance);
+    dst.force_ok.clone_from(&src.force_ok);
+    dst.foot_target.clone_from(&src.foot_target);
+    dst.report = src.report;
+}
+
+/// The MPC worker thread and its plan slot.
+pub struct DelayedMpc {
+    jobs: Option<Sender<Job>>,
+    done: Receiver<Done>,
+    slot: Arc<Mutex<Plan>>,
+    worker: Option<JoinHandle<()>>,
+    pending: bool,
+}
+
+impl DelayedMpc {
+    /// Moves `mpc` onto a new thread. `knots` sizes the slot (the MPC's horizon).
+    pub fn spawn(mut mpc: Mpc) -> Self {
+        let slot = Arc::new(Mutex::new(mpc.plan().clone()));
+        let (jobs, rx) = channel::<Job>();
+        let (tx, done) = channel::<Done>();
+        let out = slot.clone();
+        let worker = std::thread::spawn(move || {
+            for job in rx {
+                let result = (|| {
+                    if let Some(s) = job.slope {
+                        mpc.set_slope(s)?;
+                    }
+                    let plan = mpc.tick(job.t, &job.x)?;
+                    let mut slot = out.lock().unwrap_or_else(|p| p.into_inner());
+                    copy_plan(&mut slot, plan);
+                    Ok(())
+                })();
+                if tx.send((job.t, result)).is_err() {
+                    break;
+                }
+            }
+        });
+        Self { jobs: Some(jobs), done, slot, worker: Some(worker), pending: false }
+    }
+
+    /// Starts a solve from `x` at `t` (on `slope` if given). One at a time: a solve still in
+    /// flight must be collected with [`Self::collect`] first.
+    pub fn submit(&mut self, t: f64, x: &State, slope: Option<f64>) -> Result<(), RunError> {
+        if self.pending {
+            return Err(RunError::MpcWorker {
+                what: "a solve was submitted before the previous one was collected",
+            });
+        }
+        let jobs = self.jobs.as_ref().ok_or(RunError::MpcWorker { what: "the MPC worker has stopped" })?;
+        jobs.send(Job { t, x: *x, slope })
+            .map_err(|_| RunError::MpcWorker { what: "the MPC worker has stopped" })?;
+        self.pending = true;
+        Ok(())
+    }
+
+    /// Waits for the solve in flight: `Ok(Some(t))` with the tick time once its plan is in the
+    /// slot ([`Self::plan`]), `Ok(None)` if nothing was in flight; a planner error (non-finite
+    /// estimate, bad slope) as `Err`.
+    pub fn collect(&mut self) -> Result<Option<f64>, RunError> {
+        if !self.pending {
+            return Ok(None);
+        }
+        self.pending = false;
+        let (t, r) = self.done.recv().map_err(|_| RunError::MpcWorker { what: "the MPC worker panicked" })?;
+        r?;
+        Ok(Some(t))
+    }
+
+    /// Solves at once (no delay): submit and collect.
+    pub fn solve(&mut self, t: f64, x: &State, slope: Option<f64>) -> Result<(), RunError> {
+        self.submit(t, x, slope)?;
+        self.collect().map(|_| ())
+    }
+
+    /// The latest plan.
+    pub fn plan(&self) -> MutexGuard<'_, Plan> {
+        self.slot.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+impl Drop for DelayedMpc {
+    /// A solve still in flight finishes and is dropped; the worker stops.
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
+        }
+    }
+}
