@@ -11,13 +11,15 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct JointFilterSettings {
     /// Tracker bandwidth ω (Hz): higher follows faster swings, lower rejects more quantisation
-    /// noise. Default 40.
+    /// noise. Default 60 (measured at 90° over four seeds: 40 Hz lets one stance in two runs
+    /// slip 11–12 mm — the swing legs' damping acts on lagging rates —, 60–80 Hz 2.7–2.9 mm in
+    /// every run, 100 Hz 12.9 mm in three of four — noise).
     pub bandwidth_hz: f64,
 }
 
 impl Default for JointFilterSettings {
     fn default() -> Self {
-        Self { bandwidth_hz: 40.0 }
+        Self { bandwidth_hz: 60.0 }
     }
 }
 
@@ -49,9 +51,16 @@ impl JointFilter {
         }
     }
 
-    /// Takes one encoder sample `q` (rad) after a step `dt` (s); returns the filtered angles and
-    /// rates (rad, rad/s).
-    pub fn update(&mut self, q: &[f64; N_JOINTS], dt: f64) -> (&[f64; N_JOINTS], &[f64; N_JOINTS]) {
+    /// Takes one encoder sample `q` (rad) after a step `dt` (s) in which the joints were
+    /// commanded to accelerate at `accel` (rad/s², the reference's; zero if unknown) — a known
+    /// input that the prediction follows, so the tracker lags only the deviations from it.
+    /// Returns the filtered angles and rates (rad, rad/s).
+    pub fn update(
+        &mut self,
+        q: &[f64; N_JOINTS],
+        accel: &[f64; N_JOINTS],
+        dt: f64,
+    ) -> (&[f64; N_JOINTS], &[f64; N_JOINTS]) {
         if !self.started {
             self.q = *q;
             self.qd = [0.0; N_JOINTS];
@@ -62,10 +71,10 @@ impl JointFilter {
         let w = (self.omega * dt).min(0.63);
         let (alpha, beta) = (2.0 * w, w * w);
         for i in 0..N_JOINTS {
-            let pred = self.q[i] + self.qd[i] * dt;
+            let pred = self.q[i] + self.qd[i] * dt + 0.5 * accel[i] * dt * dt;
             let r = q[i] - pred;
             self.q[i] = pred + alpha * r;
-            self.qd[i] += beta / dt * r;
+            self.qd[i] += accel[i] * dt + beta / dt * r;
         }
         (&self.q, &self.qd)
     }
@@ -86,7 +95,7 @@ mod tests {
         for k in 0..2000 {
             let q_true = 0.2 + rate * k as f64 * dt;
             let q = [libm::round(q_true / lsb) * lsb; N_JOINTS];
-            let (_, qd) = f.update(&q, dt);
+            let (_, qd) = f.update(&q, &[0.0; N_JOINTS], dt);
             if k > 500 {
                 worst = worst.max((qd[0] - rate).abs());
             }

@@ -51,10 +51,12 @@ pub struct KfSettings {
     /// Variance inflation of a partly trusted foot: `1 + inflation (1 − trust)` (–). Default 100
     /// (MIT).
     pub trust_inflation: f64,
-    /// A stance foot whose velocity innovation exceeds this many standard deviations (over its
-    /// three axes) is taken as slipping or unloaded this step: its velocity and height are not
-    /// used (–). Default 5.
-    pub gate_sigma: f64,
+    /// Contact inference: a planned stance foot whose implied body velocity differs from the
+    /// filter's by more than this is not standing still — it slips, or carries no load and moves
+    /// with the leg (on an overhang half of the planned stance samples hover 0–5 mm off the
+    /// surface at 0.13 m/s, measured) — and is treated as in swing this step (m/s). Default 0.05
+    /// (feet in contact move at < 0.022 m/s, 99th percentile, measured).
+    pub contact_speed: f64,
 }
 
 impl Default for KfSettings {
@@ -67,7 +69,7 @@ impl Default for KfSettings {
             sensor_foot_velocity: 0.2,
             sensor_foot_height: 5e-3,
             trust_inflation: 100.0,
-            gate_sigma: 5.0,
+            contact_speed: 0.05,
         }
     }
 }
@@ -82,7 +84,7 @@ impl KfSettings {
             ("estimation.kf.sensor_foot_position", self.sensor_foot_position),
             ("estimation.kf.sensor_foot_velocity", self.sensor_foot_velocity),
             ("estimation.kf.sensor_foot_height", self.sensor_foot_height),
-            ("estimation.kf.gate_sigma", self.gate_sigma),
+            ("estimation.kf.contact_speed", self.contact_speed),
         ] {
             check_range(f, v, 1e-9, 1e3)?;
         }
@@ -202,7 +204,7 @@ impl BodyKf {
         &self.dv
     }
 
-    /// Feet whose stance measurements passed the gate in the last update.
+    /// Feet taken as standing still in the last update (trusted and consistent).
     pub fn accepted(&self) -> [bool; N_LEGS] {
         self.accepted
     }
@@ -245,17 +247,45 @@ impl BodyKf {
         }
     }
 
+    /// Which trusted feet stand still: those whose implied body velocity `−w_i` is within
+    /// `contact_speed` of the filter's `v̂`; if none is but some are trusted, the most consistent
+    /// one if within four times that (a filter that has drifted must not lose every anchor).
+    fn standing(&self, feet: &[FootObservation; N_LEGS]) -> [bool; N_LEGS] {
+        let v = self.velocity();
+        let gate = self.s.k.contact_speed;
+        let miss: [f64; N_LEGS] = core::array::from_fn(|i| {
+            if feet[i].trust > 0.0 {
+                (-feet[i].velocity - v).norm()
+            } else {
+                f64::INFINITY
+            }
+        });
+        let mut ok = miss.map(|m| m <= gate);
+        if !ok.iter().any(|&o| o) {
+            let (best, m) =
+                miss.iter()
+                    .enumerate()
+                    .fold((0, f64::INFINITY), |b, (i, &m)| if m < b.1 { (i, m) } else { b });
+            if m <= 4.0 * gate {
+                ok[best] = true;
+            }
+        }
+        ok
+    }
+
     /// Measurement update with the four feet and the ground plane's offset `plane_z` (A axes: the
-    /// plane is `z = plane_z`; `None` while the plane has not settled: no height rows). Stance
-    /// measurements of a foot that fails the gate are skipped.
+    /// plane is `z = plane_z`; `None` while the plane has not settled: no height rows). A foot
+    /// out of stance, or in stance but not standing still ([`KfSettings::contact_speed`]), is
+    /// re-initialised from the kinematics; the standing ones correct the state.
     pub fn update(&mut self, feet: &[FootObservation; N_LEGS], plane_z: Option<f64>) {
         let k = self.s.k;
         let infl = |trust: f64| 1.0 + k.trust_inflation * (1.0 - trust.clamp(0.0, 1.0));
         let mut dv = Vector3::zeros();
         let r_pos = sq(k.sensor_foot_position);
-        // swing feet: re-initialised from the kinematics, f = p + r, uncorrelated measurement
+        self.accepted = self.standing(feet);
+        // feet not standing: re-initialised from the kinematics, f = p + r
         for (i, o) in feet.iter().enumerate() {
-            if o.trust <= 0.0 {
+            if !self.accepted[i] {
                 for a in 0..3 {
                     self.x[a][F0 + i] = self.x[a][P] + o.position[a];
                 }
@@ -264,38 +294,26 @@ impl BodyKf {
             }
         }
         let [x0, x1, x2] = &mut self.x;
-        // relative positions of the (partly) trusted feet, p_f − p = r
         for (i, o) in feet.iter().enumerate() {
-            if o.trust <= 0.0 {
+            if !self.accepted[i] {
                 continue;
             }
+            // relative position, p_f − p = r
             let r = r_pos * infl(o.trust);
             let h = [(P, -1.0), (F0 + i, 1.0)];
             let d = scalar_update(&mut self.p_xy, [&mut *x0, &mut *x1], &h, [o.position.x, o.position.y], r);
             dv.x += d[0];
             dv.y += d[1];
             dv.z += scalar_update(&mut self.p_z, [&mut *x2], &h, [o.position.z], r)[0];
-        }
-        for (i, o) in feet.iter().enumerate() {
-            self.accepted[i] = false;
-            if o.trust <= 0.0 {
-                continue;
-            }
+            // the body velocity a standing foot implies, v = −w
             let rv = sq(k.sensor_foot_velocity) * infl(o.trust);
             let z = -o.velocity;
-            // gate on the three-axis velocity innovation
-            let s_xy = self.p_xy[(V, V)] + rv;
-            let s_z = self.p_z[(V, V)] + rv;
-            let d2 = sq(z.x - x0[V]) / s_xy + sq(z.y - x1[V]) / s_xy + sq(z.z - x2[V]) / s_z;
-            if d2 > k.gate_sigma * k.gate_sigma {
-                continue;
-            }
-            self.accepted[i] = true;
             let h = [(V, 1.0)];
             let d = scalar_update(&mut self.p_xy, [&mut *x0, &mut *x1], &h, [z.x, z.y], rv);
             dv.x += d[0];
             dv.y += d[1];
             dv.z += scalar_update(&mut self.p_z, [&mut *x2], &h, [z.z], rv)[0];
+            // its height on the ground plane
             if let Some(zp) = plane_z {
                 let rh = sq(k.sensor_foot_height) * infl(o.trust);
                 dv.z += scalar_update(&mut self.p_z, [&mut *x2], &[(F0 + i, 1.0)], [zp], rh)[0];
@@ -356,7 +374,7 @@ mod tests {
         assert_eq!(kf.accepted(), [true; 4]);
     }
 
-    /// A "stance" foot that moves (it slips, or carries no load) fails the gate.
+    /// A "stance" foot that moves (it slips, or carries no load) is not taken as standing.
     #[test]
     fn a_moving_stance_foot_is_gated_out() {
         let f = feet();

@@ -165,11 +165,17 @@ pub struct LegOutput {
     pub torque: LegJoints,
     /// Thrust on the torso, planning frame (N), `‖T‖ ≤ thrust_max`.
     pub thrust: Vector3<f64>,
+    /// The reference's joint rates per leg (rad/s): the planned leg rates mapped to the joints.
+    pub qd_ref: LegJoints,
 }
 
 impl Default for LegOutput {
     fn default() -> Self {
-        Self { torque: [Vector3::zeros(); N_LEGS], thrust: Vector3::zeros() }
+        Self {
+            torque: [Vector3::zeros(); N_LEGS],
+            thrust: Vector3::zeros(),
+            qd_ref: [Vector3::zeros(); N_LEGS],
+        }
     }
 }
 
@@ -180,7 +186,7 @@ impl LegOutput {
         let torque = self.torque.map(|t| t.map(|v| v.clamp(-torque_max, torque_max)));
         let n = self.thrust.norm();
         let thrust = if n > thrust_max { self.thrust * (thrust_max / n) } else { self.thrust };
-        Self { torque, thrust }
+        Self { torque, thrust, qd_ref: self.qd_ref }
     }
 }
 
@@ -272,6 +278,7 @@ impl LegController {
                 .geom
                 .hrom_to_joints(&cmd.q_ref, &cmd.qd_ref)
                 .map_err(|error| OnboardError::Leg { leg, error })?;
+            next.qd_ref[leg] = qd_ref;
             let (q, qd) = (s.q[leg], s.qd[leg]);
             let J = self.geom.jacobian(&q);
             let mut tau = match cmd.mode {

@@ -121,6 +121,8 @@ pub struct Onboard {
     rejected: u64,
     last_error: Option<OnboardError>,
     frame_ok: bool,
+    last_t: f64,
+    has_output: bool,
 }
 
 impl Onboard {
@@ -138,6 +140,8 @@ impl Onboard {
             rejected: 0,
             last_error: None,
             frame_ok: false,
+            last_t: 0.0,
+            has_output: false,
         })
     }
 
@@ -226,6 +230,15 @@ impl Onboard {
         if !self.settings.thrust {
             out.thrust = Vector3::zeros();
         }
+        // the commanded joint acceleration until the next frame: the reference's rate change
+        let dt = est.t - self.last_t;
+        if dt > 0.0 && self.has_output {
+            let accel: [f64; N_JOINTS] =
+                core::array::from_fn(|i| (out.qd_ref[i / 3][i % 3] - self.output.qd_ref[i / 3][i % 3]) / dt);
+            self.estimator.set_joint_accel(&accel);
+        }
+        self.last_t = est.t;
+        self.has_output = true;
         self.output = out;
         self.reference = reference;
         self.last =

@@ -610,7 +610,7 @@ pub fn control_on_truth(
     reference: &onboard::PlanReference,
     u: &mut PlantInput,
 ) -> Result<(), onboard::OnboardError> {
-    let mut out = onboard::LegOutput { torque: u.torque, thrust: u.thrust };
+    let mut out = onboard::LegOutput { torque: u.torque, thrust: u.thrust, ..Default::default() };
     ctrl.compute(&m.leg_state(), g_s, reference, &mut out)?;
     *u = PlantInput::from_output(&out);
     Ok(())

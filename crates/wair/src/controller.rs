@@ -230,7 +230,7 @@ fn debug_dump(s: &sim::StepErrors, e: &onboard::Estimate, m: &Measurement) {
         if let Some(f) = f.borrow_mut().as_mut() {
             let _ = writeln!(
                 f,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 s.t,
                 s.velocity,
                 s.height,
@@ -256,9 +256,16 @@ fn debug_dump(s: &sim::StepErrors, e: &onboard::Estimate, m: &Measurement) {
                 vk.z,
                 vke.x,
                 vke.z,
-                0,
-                0,
-                0
+                nf,
+                (0..4).filter(|&i| e.trust[i] > 0.5 && !(m.feet[i].contact && m.feet[i].normal_force > 2.0)).count(),
+                (0..4).filter(|&i| e.trust[i] > 0.5).count(),
+                (0..4).filter(|&i| e.trust[i] > 0.5 && !(m.feet[i].contact && m.feet[i].normal_force > 2.0)).map(|i| m.feet[i].position.z - 0.015).fold(-1.0, f64::max),
+                (0..4).filter(|&i| e.trust[i] > 0.5 && !(m.feet[i].contact && m.feet[i].normal_force > 2.0)).map(|i| m.feet[i].velocity.norm()).fold(-1.0, f64::max),
+                (0..4).filter(|&i| e.trust[i] > 0.5 && m.feet[i].contact && m.feet[i].normal_force > 2.0).map(|i| m.feet[i].velocity.norm()).fold(-1.0, f64::max),
+                (0..12).filter(|&i| e.trust[i / 3] <= 0.0).map(|i| (e.joint_qd[i] - m.qd[i / 3][i % 3]).powi(2)).sum::<f64>(),
+                (0..12).filter(|&i| e.trust[i / 3] <= 0.0).count(),
+                (0..12).filter(|&i| e.trust[i / 3] > 0.0).map(|i| (e.joint_qd[i] - m.qd[i / 3][i % 3]).powi(2)).sum::<f64>(),
+                (0..12).filter(|&i| e.trust[i / 3] > 0.0).count()
             );
         }
     });

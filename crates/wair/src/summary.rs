@@ -166,6 +166,20 @@ impl Summary {
         let kf = r.controller.kf();
         let errors = kf.and_then(|c| c.errors.as_ref());
         let deg = f64::to_degrees;
+        if std::env::var("WAIR_STANCES").is_ok() {
+            let mut st = m.stances.clone();
+            st.sort_by(|a, b| b.max_slip.total_cmp(&a.max_slip));
+            for x in st.iter().take(6) {
+                eprintln!(
+                    "stance leg {} t {:.3}-{:.3} slip {:.2} mm peak cone {:.3}",
+                    x.leg,
+                    x.t_start,
+                    x.t_end,
+                    x.max_slip * 1e3,
+                    x.peak_cone_use
+                );
+            }
+        }
         Summary {
             slope_deg: sc.slope_deg,
             climbed_m: r.climbed_m,
