@@ -40,8 +40,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("colloc");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     let cases = [
-        ("mpc_tick (default horizon)", h, Formulation::Torso),
-        ("mpc_tick 50 Hz (default horizon)", 0.02, Formulation::Torso),
+        ("mpc_tick (default horizon)", h, Formulation::torso()),
+        ("mpc_tick 50 Hz (default horizon)", 0.02, Formulation::torso()),
         ("mpc_tick full (default horizon)", h, Formulation::Full),
         ("mpc_tick full 50 Hz (default horizon)", 0.02, Formulation::Full),
     ];

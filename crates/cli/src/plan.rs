@@ -31,7 +31,7 @@ pub struct PlanArgs {
     lean: f64,
     /// Transcription: `full` (the paper's, HROM with legs) or `torso` (legs condensed out by
     /// inverse kinematics; the MPC's default).
-    #[arg(long, default_value = "full", value_parser = ["full", "torso"])]
+    #[arg(long, default_value = "full", value_parser = clap::builder::PossibleValuesParser::new(Formulation::NAMES))]
     formulation: String,
     /// Write the plan (knot times, states, inputs, contact schedule) as JSON to this file.
     #[arg(long)]
@@ -55,7 +55,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
         knots: a.knots * a.cycles + 1,
         intervals_per_period: a.knots,
         mu: a.mu,
-        formulation: if a.formulation == "torso" { Formulation::Torso } else { Formulation::Full },
+        formulation: Formulation::from_name(&a.formulation)
+            .ok_or_else(|| InputError(format!("--formulation {}", a.formulation)))?,
         ..Default::default()
     };
     if a.no_thrust {
@@ -112,7 +113,10 @@ pub fn run(a: PlanArgs) -> Result<()> {
         );
         println!("  status              {}", r.status.as_str());
         println!("  SCP iterations      {}", r.scp_iterations);
-        let (vector, full) = if a.formulation == "torso" { (9, 18) } else { (33, 42) };
+        let (vector, full) = match ps.formulation {
+            Formulation::Full => (33, 42),
+            Formulation::Torso { .. } => (9, 18),
+        };
         println!(
             "  max defect          {:.2e} ({vector} vector entries + rotation on the tangent of SO(3))",
             r.max_defect

@@ -33,11 +33,8 @@ fn main() {
         settings.scp.qp_refinement = false;
     }
     if let Ok(v) = std::env::var("MPC_FORM") {
-        settings.problem.formulation = match v.as_str() {
-            "full" => colloc::Formulation::Full,
-            "torso" => colloc::Formulation::Torso,
-            _ => panic!("MPC_FORM must be full or torso"),
-        };
+        settings.problem.formulation = colloc::Formulation::from_name(&v)
+            .unwrap_or_else(|| panic!("MPC_FORM must be one of {:?}", colloc::Formulation::NAMES));
     }
     if let Ok(v) = std::env::var("MPC_KNOTS") {
         settings.problem.knots = v.parse().expect("MPC_KNOTS");

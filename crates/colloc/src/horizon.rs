@@ -1,28 +1,82 @@
-//! Horizon and schedule data of a transcription: knot times on the gait-aligned grid, which
-//! feet may carry force at each knot, foot targets (touchdown points and swing reference), the
-//! body reference, and initial guesses.
+//! The data of one horizon that every transcription shares: the model and problem settings, knot
+//! times on the gait-aligned grid, interval steps, quadrature weights, which feet may carry
+//! force at each knot, foot targets (touchdown points and swing reference), the body reference,
+//! the initial state — and the initial guesses built from them (cold start from the reference,
+//! warm start from a previous plan).
+//!
+//! Nothing here knows a QP: a [`crate::transcription::Transcription`] reads the horizon.
 
 use crate::error::{check_finite, CollocError};
 use crate::gait::swing_reference;
-use crate::problem::{var_x, Problem};
-use crate::transcription::NT;
-use hrom::kinematics::{foot_position, leg_ik};
+use crate::iterate::Iterate;
+use crate::plan::{Plan, PlanSample};
+use crate::settings::ProblemSettings;
+use hrom::kinematics::{foot_position, leg_ik_world};
 use hrom::layout;
-use hrom::{Input, State, NU, N_LEGS};
+use hrom::{Input, Model, State, N_LEGS};
 use nalgebra::{Matrix3, Vector3};
 
-impl Problem {
+/// Horizon and schedule data (`new` allocates them for `ps.knots` knots; `set` only writes).
+pub(crate) struct Horizon {
+    /// HROM on the planning slope.
+    pub(crate) model: Model,
+    /// Problem settings (validated).
+    pub(crate) ps: ProblemSettings,
+    /// Number of knots N.
+    pub(crate) n: usize,
+    /// Knot times (s).
+    pub(crate) t: Vec<f64>,
+    /// Interval steps `h_k = t_k+1 − t_k` (s), N − 1.
+    pub(crate) hs: Vec<f64>,
+    /// Trapezoidal quadrature weights of the knots (s).
+    pub(crate) w: Vec<f64>,
+    /// Whether each foot may carry force at each knot (stance on both sides of it).
+    pub(crate) force_ok: Vec<[bool; N_LEGS]>,
+    /// Foot targets at the knots (S, m): touchdown points in stance, swing reference in swing.
+    pub(crate) target: Vec<[Vector3<f64>; N_LEGS]>,
+    /// Reference states at the knots.
+    pub(crate) xref: Vec<State>,
+    /// Initial state (the first knot is fixed to it).
+    pub(crate) x0: State,
+}
+
+impl Horizon {
+    /// Buffers for `ps.knots` knots (the caller has validated `ps`).
+    pub(crate) fn new(model: Model, ps: ProblemSettings) -> Self {
+        let n = ps.knots;
+        Self {
+            model,
+            ps,
+            n,
+            t: vec![0.0; n],
+            hs: vec![0.0; n - 1],
+            w: vec![0.0; n],
+            force_ok: vec![[false; N_LEGS]; n],
+            target: vec![[Vector3::zeros(); N_LEGS]; n],
+            xref: vec![State::zeros(); n],
+            x0: State::zeros(),
+        }
+    }
+
+    /// Moves the horizon onto a slope of `slope_rad` (rad, [0, π]): gravity `g_S(θ)` of the
+    /// dynamics and the slope-dependent references (lean shift, from the next `set`). The same
+    /// angle twice is a no-op; an angle outside [0, π] is an error and keeps the old slope.
+    pub(crate) fn set_slope(&mut self, slope_rad: f64) -> Result<(), CollocError> {
+        if slope_rad.to_bits() != self.model.slope().to_bits() {
+            self.model = Model::new(self.model.params, slope_rad)?;
+        }
+        Ok(())
+    }
+
     /// Sets knot times from `t0` (first interval shortened to reach the knot grid), the schedule
     /// data (force flags, foot targets) and the reference, for initial state `x0`.
-    pub fn set_horizon(&mut self, t0: f64, x0: &State) -> Result<(), CollocError> {
+    pub(crate) fn set(&mut self, t0: f64, x0: &State) -> Result<(), CollocError> {
         check_finite("x0", x0.as_slice())?;
         check_finite("t0", &[t0])?;
         let n = self.n;
         let g = self.ps.gait;
         self.x0 = *x0;
-        self.set_force_flags(t0);
-        self.last_structure_built =
-            if self.torso.is_some() { self.torso_select_structure() } else { self.select_structure() };
+        self.set_times(t0);
         let stance_int = |leg: usize, k: usize, t: &[f64]| g.in_stance(leg, 0.5 * (t[k] + t[k + 1]));
         let p = self.model.params;
         let p0 = layout::position(x0);
@@ -77,27 +131,14 @@ impl Problem {
             layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, 0.0));
             self.xref[k] = xr;
         }
-        if self.torso.is_some() {
-            self.torso_set_horizon();
-            return Ok(());
-        }
-        // P diagonal
-        for k in 0..n {
-            for i in 0..NT {
-                self.qp.p_diag[var_x(k) + i] = 2.0 * self.w[k] * self.qdiag[i];
-            }
-            let base = NT * n + NU * k;
-            for i in 0..NU {
-                self.qp.p_diag[base + i] = 2.0 * self.w[k] * self.rdiag[i];
-            }
-        }
         Ok(())
     }
 
     /// Knot times from `t0` (first interval shortened to reach the knot grid), interval steps,
     /// quadrature weights, and which feet may carry force at each knot: those in stance on both
-    /// sides of it (one side at the ends of the horizon).
-    pub(crate) fn set_force_flags(&mut self, t0: f64) {
+    /// sides of it (one side at the ends of the horizon). The contact pattern — what a QP
+    /// structure depends on — is a function of these alone.
+    pub(crate) fn set_times(&mut self, t0: f64) {
         let n = self.n;
         let h = self.ps.h();
         let g = self.ps.gait;
@@ -136,6 +177,16 @@ impl Problem {
         }
     }
 
+    /// Whether thrust is a decision (`T_max > 0`).
+    pub(crate) fn thrust_enabled(&self) -> bool {
+        self.ps.thrust_max > 0.0
+    }
+
+    /// Whether leg `leg` is in stance on interval `k` (at its midpoint time).
+    pub(crate) fn stance_on_interval(&self, leg: usize, k: usize) -> bool {
+        self.ps.gait.in_stance(leg, 0.5 * (self.t[k] + self.t[k + 1]))
+    }
+
     /// Cleans an input for knot `k`: swing feet and disabled thrust exactly zero.
     pub(crate) fn clean_input(&self, k: usize, u: &mut Input) {
         for leg in 0..N_LEGS {
@@ -148,17 +199,23 @@ impl Problem {
         }
     }
 
-    /// A guess for knot `k` from the reference: body on the reference, legs by IK to the foot
-    /// targets, static GRF split inside the cone and thrust for the rest.
-    pub fn reference_guess(&self, k: usize) -> (State, Input) {
+    /// Puts the legs of `x` on the foot targets of knot `k` by inverse kinematics for the body
+    /// pose of `x`; a leg whose target is out of its reach or joint box keeps its coordinates.
+    pub(crate) fn legs_to_targets(&self, k: usize, x: &mut State) {
         let p = &self.model.params;
-        let mut x = self.xref[k];
         for leg in 0..N_LEGS {
-            let rel = self.target[k][leg] - layout::position(&x);
-            if let Ok(q) = leg_ik(p, leg, &rel) {
-                layout::set_leg_q(&mut x, leg, &q);
+            if let Ok(q) = leg_ik_world(p, x, leg, &self.target[k][leg]) {
+                layout::set_leg_q(x, leg, &q);
             }
         }
+    }
+
+    /// A guess for knot `k` from the reference: body on the reference, legs by IK to the foot
+    /// targets, static GRF split inside the cone and thrust for the rest.
+    pub(crate) fn reference_guess(&self, k: usize) -> (State, Input) {
+        let p = &self.model.params;
+        let mut x = self.xref[k];
+        self.legs_to_targets(k, &mut x);
         let mut u = Input::zeros();
         let f_need = -self.model.gravity_s() * p.mass;
         let nst = self.force_ok[k].iter().filter(|&&b| b).count();
@@ -186,40 +243,56 @@ impl Problem {
         (x, u)
     }
 
-    /// Cold start: every knot from [`Self::reference_guess`], knot 0 = x0.
-    pub fn cold_start(&mut self) {
-        for k in 0..self.n {
-            let (x, u) = self.reference_guess(k);
-            self.x[k] = x;
-            self.u[k] = u;
-        }
-        self.x[0] = self.x0;
-        for k in 0..self.n {
-            let mut u = self.u[k];
-            self.clean_input(k, &mut u);
-            self.u[k] = u;
-        }
-    }
-
-    /// Sets the iterate from externally provided knots (warm start); knot 0 forced to x0 and
-    /// inputs cleaned for the schedule.
-    pub fn set_iterate(&mut self, k: usize, x: &State, u: &Input) {
-        self.x[k] = *x;
+    /// Sets knot `k` of the iterate to `(x, u)`, knot 0 forced to `x0` and the input cleaned for
+    /// the schedule.
+    fn set_knot(&self, it: &mut Iterate, k: usize, x: &State, u: &Input) {
+        it.x[k] = if k == 0 { self.x0 } else { *x };
         let mut u = *u;
         self.clean_input(k, &mut u);
-        self.u[k] = u;
-        if k == 0 {
-            self.x[0] = self.x0;
+        it.u[k] = u;
+    }
+
+    /// Cold start: every knot from [`Self::reference_guess`], knot 0 = x0.
+    pub(crate) fn cold_start(&self, it: &mut Iterate) {
+        for k in 0..self.n {
+            let (x, u) = self.reference_guess(k);
+            self.set_knot(it, k, &x, &u);
         }
     }
 
-    /// Max stance-knot friction-cone use `‖(u_gx,u_gy)‖ / (μ u_gz)` over knots with u_gz > 1e-3 N.
-    pub fn max_cone_use(&self) -> f64 {
+    /// Warm start from `prev` (the previous plan) shifted in time: knots inside its horizon are
+    /// sampled from it; beyond it the gait is periodic, so they take the previous plan one period
+    /// earlier (same contact phase), the body moved up the slope by the reference speed times
+    /// the period and the legs by IK to the targets. Knot 0 = x0, inputs cleaned. No allocation.
+    pub(crate) fn warm_start_from(&self, prev: &Plan, it: &mut Iterate) {
+        let mut s = PlanSample::default();
+        let end = prev.end_time();
+        let period = self.ps.gait.period;
+        for k in 0..self.n {
+            let tk = self.t[k];
+            if tk <= end {
+                prev.sample(tk, &mut s);
+                self.set_knot(it, k, &s.x, &s.u);
+            } else {
+                let back = ((tk - end) / period).ceil() * period;
+                prev.sample(tk - back, &mut s);
+                let mut x = s.x;
+                let pos = layout::position(&x) + Vector3::new(self.ps.reference.speed * back, 0.0, 0.0);
+                layout::set_position(&mut x, &pos);
+                self.legs_to_targets(k, &mut x);
+                self.set_knot(it, k, &x, &s.u);
+            }
+        }
+    }
+
+    /// Max stance-knot friction-cone use `‖(u_gx,u_gy)‖ / (μ u_gz)` of the iterate over knots
+    /// with u_gz > 1e-3 N.
+    pub(crate) fn max_cone_use(&self, it: &Iterate) -> f64 {
         let mut c: f64 = 0.0;
         for k in 0..self.n {
             for leg in 0..N_LEGS {
                 if self.force_ok[k][leg] {
-                    let f = layout::grf(&self.u[k], leg);
+                    let f = layout::grf(&it.u[k], leg);
                     if f.z > 1e-3 {
                         c = c.max(f.xy().norm() / (self.ps.mu * f.z));
                     }
@@ -228,18 +301,11 @@ impl Problem {
         }
         c
     }
-
-    /// Evaluates `f_k` at the iterate (for plan interpolation).
-    pub fn knot_derivatives(&mut self, out: &mut [State]) {
-        for k in 0..self.n {
-            self.model.f(&self.x[k], &self.u[k], &mut out[k]);
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
-    use crate::problem::Problem;
+    use super::Horizon;
     use crate::{GaitSchedule, MpcSettings};
     use hrom::N_LEGS;
 
@@ -249,12 +315,12 @@ mod tests {
         let mut s = MpcSettings::default();
         s.problem.gait = gait;
         let model = hrom::Model::new(hrom::Params::husky(), 0.3).unwrap();
-        let mut p = Problem::new(model, s.problem, s.scp).unwrap();
+        let mut hz = Horizon::new(model, s.problem);
         let mut least = N_LEGS;
         for i in 0..64 {
-            p.set_force_flags(i as f64 * gait.period / 64.0);
-            for k in 1..p.n - 1 {
-                least = least.min(p.force_ok[k].iter().filter(|&&b| b).count());
+            hz.set_times(i as f64 * gait.period / 64.0);
+            for k in 1..hz.n - 1 {
+                least = least.min(hz.force_ok[k].iter().filter(|&&b| b).count());
             }
         }
         least

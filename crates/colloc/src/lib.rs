@@ -31,15 +31,71 @@
 //! switches and the piecewise-linear force never reaches an airborne foot.
 //!
 //! ## Two transcriptions ([`Formulation`])
-//! * `Full` (the paper's, the [`Planner`]'s default): HROM's whole state, legs included — 36
-//!   tangent state entries and 27 inputs per knot, joint boxes, foot equalities.
-//! * `Torso` (the [`Mpc`]'s default, [`torso`] and `condensed`): the massless legs are condensed
-//!   out — their coordinates follow from the torso pose and the foot targets by inverse
-//!   kinematics, which the full transcription's foot equalities impose anyway — leaving 12
-//!   tangent entries and 15 inputs per knot, the leg length kept as a linearised reach bound. One QP
-//!   structure serves every contact pattern. Same plans up to the joint boxes (tests/torso.rs:
-//!   mean thrust 0.63 / 12.27 / 42.9 N against the full plan's 0.96 / 12.75 / 43.1 N at
-//!   0 / 45 / 90°), 13× fewer factorisation flops.
+//! * [`Formulation::Full`] (the paper's, the [`Planner`]'s default): HROM's whole state, legs
+//!   included — 36 tangent state entries and 27 inputs per knot, joint boxes, foot equalities.
+//!   One QP structure per contact pattern.
+//! * [`Formulation::Torso`] (the [`Mpc`]'s default, [`transcription::torso`]): the massless legs
+//!   are condensed out — their coordinates follow from the torso pose and the foot targets by
+//!   inverse kinematics, which the full transcription's foot equalities impose anyway — leaving
+//!   12 tangent entries and 15 inputs per knot, the leg length kept as a linearised reach bound,
+//!   optional joint-torque rows (`joint_torque_max`, its own setting). One QP structure serves
+//!   every contact pattern. Same plans up to the joint boxes (tests/torso.rs: mean thrust
+//!   0.63 / 12.27 / 42.9 N against the full plan's 0.96 / 12.75 / 43.1 N at 0 / 45 / 90°),
+//!   13× fewer factorisation flops.
+//!
+//! ## How the pieces fit
+//! ```text
+//! Planner / Mpc ──► scp::Scp ─┬─ Horizon      times, steps, quadrature weights, force flags,
+//!   (settings,      owns      │               foot targets, reference, x0; cold / warm starts
+//!    plans)                   ├─ Iterate      knots x, u and the QP step's candidate
+//!                             └─ Box<dyn Transcription>   FullQp | TorsoQp: own workspaces,
+//!                                  │                      Clarabel problems, structure cache
+//!                  scp::run(&ScpSettings, …) calls its methods
+//! ```
+//! * `horizon` and `iterate`: the data every transcription shares — the problem over the
+//!   horizon, and the point the SCP is at. They know no QP.
+//! * `transcription` ([`transcription`]): the seam, `trait Transcription`, with the maths the
+//!   transcriptions are built on ([`transcription::hermite`]: the Hermite–Simpson defect of HROM
+//!   on SO(3) and its Jacobians), the QP blocks they share (`blocks`: column layout, defect,
+//!   terminal, virtual-control, trust-region and cone rows, cost), structural sparsity
+//!   (`sparsity`) and the generic QP-structure cache (`cache`). `transcription::full` and
+//!   [`transcription::torso`] are the two implementations; each has a `structure` module (its
+//!   rows and Clarabel pattern) and a `mod.rs` (merit, linearisation, step, correction).
+//! * `scp`: the SCvx loop, `run(transcription, &Horizon, &mut Iterate, &ScpSettings, radius)`,
+//!   with the settings as a value — the [`Mpc`] keeps one for its warm ticks and one for its
+//!   cold start — and `Scp`, which owns horizon, iterate and transcription and picks the
+//!   transcription from [`ProblemSettings::formulation`] (the only place that dispatches on it).
+//! * `qp`: Clarabel data with a fixed pattern, updated in place.
+//!
+//! Imports go one way: `planner`/`mpc` → `scp` → `transcription::{full, torso}` →
+//! `transcription::{blocks, cache, sparsity, hermite}` → `horizon`, `iterate`, `qp` →
+//! `settings`, `plan`, `gait`, `error` (no module imports one that imports it back).
+//!
+//! ## Adding a transcription
+//! 1. A variant of [`Formulation`] carrying the transcription's own settings (and its name in
+//!    `Formulation::NAMES`, `as_str`, `from_name`, `validate`, and the serde table).
+//! 2. A module `transcription/<name>/` with a struct that owns its workspaces and implements
+//!    `Transcription`:
+//!    * `select_structure(&Horizon) -> bool` — make the QP structure for the horizon's contact
+//!      schedule active; keep them in a `cache::StructureCache<Key, Structure>` (key `()` if one
+//!      structure serves every schedule);
+//!    * `structures()` and `qp()` — the cache's counts and the active Clarabel problem;
+//!    * `set_horizon(&Horizon)` — values that change per horizon only (cost diagonal, …);
+//!    * `prepare(&Horizon, &mut Iterate)` — optional, make the iterate consistent with the
+//!      transcription before a run;
+//!    * `merit(&Horizon, &Iterate, Point)` — the nonlinear cost and constraint violation
+//!      ([`Merit`]) of the current point or the candidate;
+//!    * `linearise(&Horizon, &Iterate, radius)` and `solve(&Horizon, &mut Iterate) -> QpStep` —
+//!      the convex subproblem's values, and the candidate from its solution;
+//!    * `second_order_correction(&Horizon)` — shift the equality rows by the candidate's
+//!      second-order residual.
+//!
+//!    Build the rows from `blocks` where they are the shared ones (knot variables as a
+//!    `KnotVars` sub-vector of HROM's tangent state and input, so the cost, the trust region and
+//!    the candidate come for free).
+//! 3. One arm in `Scp::new`'s `match` on the formulation. The plans keep HROM's full state and
+//!    input whatever the transcription (a reduced one fills in the rest, as the torso one
+//!    slaves the legs), so [`Plan`], [`Planner`] and [`Mpc`] need no change.
 //!
 //! ## The closed loop
 //! [`Mpc::tick`]`(t, &x_est)` re-plans (warm start from the shifted previous plan, bounded SCP
@@ -54,21 +110,16 @@
 //! an [`ScpStatus`].
 #![allow(clippy::needless_range_loop)]
 
-pub(crate) mod condensed;
 pub mod error;
-pub(crate) mod full;
 pub mod gait;
 pub(crate) mod horizon;
-pub(crate) mod masks;
+pub(crate) mod iterate;
 pub mod mpc;
 pub mod plan;
 pub mod planner;
-pub(crate) mod problem;
 pub(crate) mod qp;
 pub(crate) mod scp;
 pub mod settings;
-pub(crate) mod structure;
-pub mod torso;
 pub mod transcription;
 
 pub use error::CollocError;
@@ -76,5 +127,5 @@ pub use gait::GaitSchedule;
 pub use mpc::Mpc;
 pub use plan::{Plan, PlanReport, PlanSample, ScpStatus};
 pub use planner::Planner;
-pub use problem::Merit;
 pub use settings::{Formulation, MpcSettings, ProblemSettings, Reference, ScpSettings, Weights};
+pub use transcription::Merit;

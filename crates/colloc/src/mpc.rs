@@ -3,44 +3,63 @@
 
 use crate::error::CollocError;
 use crate::plan::{Plan, PlanSample};
-use crate::problem::Problem;
-use crate::settings::MpcSettings;
-use hrom::kinematics::leg_ik;
-use hrom::layout;
-use hrom::{Model, State, N_LEGS};
+use crate::scp::Scp;
+use crate::settings::{MpcSettings, ScpSettings};
+use hrom::{Model, State};
 use std::time::Instant;
 
 /// Receding-horizon planner for the closed loop.
 ///
-/// `new` allocates everything (transcription buffers, QP pattern, two plans); the Clarabel
-/// solver is built on the first tick and then only updated in place. A tick allocates nothing
-/// in this crate (see the allocation test for Clarabel's share).
+/// `new` allocates everything (transcription buffers, two plans) and builds the QP structures of
+/// every contact pattern of a gait period with their Clarabel workspaces; ticks only update them
+/// in place. A tick allocates nothing in this crate (see the allocation test for Clarabel's
+/// share).
 pub struct Mpc {
-    problem: Problem,
+    scp: Scp,
     plan: Plan,
     prev: Plan,
     has_prev: bool,
     settings: MpcSettings,
+    /// SCP settings of a warm tick: `settings.scp`.
+    warm: ScpSettings,
+    /// SCP settings of a cold-start tick: `cold_start_iterations`, second-order correction and
+    /// `cold_start_qp_tol`, the rest as `warm`.
+    cold: ScpSettings,
     ticks: u64,
     radius: f64,
 }
+
+// the closed loop moves the MPC to its worker thread
+const _: fn() = || {
+    fn send<T: Send>() {}
+    send::<Mpc>();
+};
 
 impl Mpc {
     /// Validates the settings and builds the workspace.
     pub fn new(model: Model, settings: MpcSettings) -> Result<Self, CollocError> {
         settings.validate()?;
-        let mut problem = Problem::new(model, settings.problem, settings.scp)?;
+        let warm = settings.scp;
+        let cold = ScpSettings {
+            max_iterations: settings.cold_start_iterations,
+            second_order_correction: true,
+            qp_tol: settings.cold_start_qp_tol,
+            ..warm
+        };
+        let mut scp = Scp::new(model, settings.problem, &warm)?;
         // every contact-pattern structure of one gait period (and a knot step more), so that no
         // tick pays for a Clarabel set-up
-        problem.prebuild_structures(settings.problem.gait.period + settings.problem.h());
-        let n = problem.n;
+        scp.prebuild_structures(settings.problem.gait.period + settings.problem.h());
+        let n = settings.problem.knots;
         Ok(Self {
-            problem,
+            scp,
             plan: Plan::with_knots(n),
             prev: Plan::with_knots(n),
             has_prev: false,
-            radius: settings.scp.trust_init,
+            radius: warm.trust_init,
             settings,
+            warm,
+            cold,
             ticks: 0,
         })
     }
@@ -55,12 +74,12 @@ impl Mpc {
     /// Changes values only (gravity, the lean shift), never a QP structure; the warm start keeps
     /// the previous plan. Errors (and keeps the old slope) for an angle outside [0, π].
     pub fn set_slope(&mut self, slope_rad: f64) -> Result<(), CollocError> {
-        self.problem.set_slope(slope_rad)
+        self.scp.hz.set_slope(slope_rad)
     }
 
     /// The slope the MPC plans on (rad).
     pub fn slope(&self) -> f64 {
-        self.problem.model.slope()
+        self.scp.hz.model.slope()
     }
 
     /// Forgets the previous plan (the next tick cold-starts).
@@ -72,12 +91,7 @@ impl Mpc {
     /// contact pattern of one gait period; a count that grows during a run means ticks paid
     /// for a set-up (a start time outside the prebuilt set).
     pub fn structures_built(&self) -> u64 {
-        self.problem.structures_built
-    }
-
-    #[cfg(test)]
-    pub(crate) fn problem_mut(&mut self) -> &mut Problem {
-        &mut self.problem
+        self.scp.tr.structures().built
     }
 
     /// Number of ticks run.
@@ -91,59 +105,24 @@ impl Mpc {
     /// kept in [`Self::plan`]). Errors only for non-finite input; solver trouble is a status.
     pub fn tick(&mut self, t: f64, x_est: &State) -> Result<&Plan, CollocError> {
         let start = Instant::now();
-        let p = &mut self.problem;
+        let p = &mut self.scp;
         p.set_horizon(t, x_est)?;
-        let warm = self.has_prev;
-        if warm {
+        let settings = if self.has_prev {
             std::mem::swap(&mut self.plan, &mut self.prev);
-            let mut s = PlanSample::default();
-            let end = self.prev.end_time();
-            for k in 0..p.n {
-                let tk = p.t[k];
-                if tk <= end {
-                    self.prev.sample(tk, &mut s);
-                    p.set_iterate(k, &s.x, &s.u);
-                } else {
-                    // Beyond the previous horizon: the gait is periodic, so take the previous
-                    // plan one period earlier (same contact phase) and move the body up the
-                    // slope by the reference speed times the period; legs by IK to the targets.
-                    let period = p.ps.gait.period;
-                    let back = ((tk - end) / period).ceil() * period;
-                    self.prev.sample(tk - back, &mut s);
-                    let mut x = s.x;
-                    let pos =
-                        layout::position(&x) + nalgebra::Vector3::new(p.ps.reference.speed * back, 0.0, 0.0);
-                    layout::set_position(&mut x, &pos);
-                    for leg in 0..N_LEGS {
-                        let rel = layout::rotation(&x).transpose() * (p.target[k][leg] - pos);
-                        if let Ok(q) = leg_ik(&p.model.params, leg, &rel) {
-                            layout::set_leg_q(&mut x, leg, &q);
-                        }
-                    }
-                    p.set_iterate(k, &x, &s.u);
-                }
-            }
+            p.hz.warm_start_from(&self.prev, &mut p.it);
+            &self.warm
         } else {
-            p.cold_start();
-            self.radius = p.scp.trust_init;
-        }
-        // the trust radius carries over between ticks (the warm start is close to the last plan)
-        let mut r = self.radius.clamp(p.scp.trust_min, p.scp.trust_max);
-        let rep = if warm {
-            p.qp.set_tol(p.scp.qp_tol);
-            crate::scp::run(p, p.scp.max_iterations, &mut r)
-        } else {
-            // cold start: iterate to (near) convergence once, with second-order correction and
+            p.hz.cold_start(&mut p.it);
+            self.radius = self.cold.trust_init;
+            // a cold start iterates to (near) convergence once, with second-order correction and
             // accurate QP solves
-            p.qp.set_tol(self.settings.cold_start_qp_tol);
-            let tick_scp = p.scp;
-            p.scp.second_order_correction = true;
-            let rep = crate::scp::run(p, self.settings.cold_start_iterations, &mut r);
-            p.scp = tick_scp;
-            rep
+            &self.cold
         };
+        // the trust radius carries over between ticks (the warm start is close to the last plan)
+        let mut r = self.radius.clamp(settings.trust_min, settings.trust_max);
+        let rep = p.run(settings, &mut r);
         self.radius = r;
-        crate::scp::write_plan(p, &mut self.plan, rep);
+        p.write_plan(&mut self.plan, rep);
         self.plan.report.solve_time_s = start.elapsed().as_secs_f64();
         self.has_prev = true;
         self.ticks += 1;
@@ -159,5 +138,36 @@ impl Mpc {
     /// per leg, u_T) and contact schedule.
     pub fn sample(&self, t: f64, out: &mut PlanSample) {
         self.plan.sample(t, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scp::tests::full_mpc;
+    use hrom::layout::standing_state;
+    use hrom::{Model, Params};
+
+    /// An MPC prebuilds one gait period of structures; ticking through two periods at the closed
+    /// loop's 50 Hz builds none (trot and crawl, full transcription).
+    #[test]
+    fn ticks_build_no_structures() {
+        let pr = Params::husky();
+        for gait in [crate::GaitSchedule::trot(), crate::GaitSchedule::crawl()] {
+            let model = Model::new(pr, 0.5).unwrap();
+            let mut s = full_mpc();
+            s.problem.gait = gait;
+            let mut mpc = super::Mpc::new(model, s).unwrap();
+            let pre = mpc.structures_built();
+            assert!(pre >= 2);
+            let x =
+                standing_state(&nalgebra::Vector3::new(0.0, 0.0, pr.nominal_leg_length), pr.nominal_height());
+            let p = &mut mpc.scp;
+            let ticks = (2.0 * gait.period / 0.02) as usize;
+            for i in 0..ticks {
+                assert!(!p.set_horizon(0.02 * i as f64, &x).unwrap(), "tick {i} built a structure");
+            }
+            assert_eq!(p.tr.structures().built, pre);
+            println!("period {} s: {pre} structures", gait.period);
+        }
     }
 }

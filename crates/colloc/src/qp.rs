@@ -1,5 +1,5 @@
-//! The convex subproblem as Clarabel data, built once per horizon shape (knots and contact
-//! pattern, see [`crate::structure`]) and updated in place.
+//! The convex subproblem as Clarabel data, built once per QP structure (see
+//! [`crate::transcription::cache`]) and updated in place.
 //!
 //! Sparsity is fixed at construction: entries are registered as *slots* `(row, col)` in a fixed
 //! order, sorted once into CSC, and every SCP iteration writes slot values (structural zeros
@@ -9,6 +9,7 @@
 //! every update is accepted.
 #![allow(non_snake_case)]
 
+use crate::settings::ScpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -65,6 +66,13 @@ pub(crate) struct QpOptions {
     pub max_iter: u32,
     pub tol: f64,
     pub refinement: bool,
+}
+
+impl QpOptions {
+    /// The QP options of an SCP: `qp_max_iter`, `qp_tol`, `qp_refinement`.
+    pub(crate) fn of(scp: &ScpSettings) -> Self {
+        Self { max_iter: scp.qp_max_iter, tol: scp.qp_tol, refinement: scp.qp_refinement }
+    }
 }
 
 /// Clarabel problem data with a fixed pattern and in-place value updates.
@@ -132,6 +140,11 @@ impl QpData {
             settings,
             solver: None,
         }
+    }
+
+    /// A 1 × 1 problem with no entries: the stand-in for a structure not yet built.
+    pub(crate) fn placeholder(opts: QpOptions) -> Self {
+        Self::new(1, 1, &Pattern::default(), 0, vec![], opts)
     }
 
     fn p_csc(&self) -> CscMatrix<f64> {

@@ -117,9 +117,12 @@ impl Default for Reference {
     }
 }
 
-/// Which transcription a [`ProblemSettings`] builds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// Which transcription a [`ProblemSettings`] builds, with the settings that only it has.
+///
+/// Config: a name, `formulation = "full"` or `formulation = "torso"` (no joint-torque rows), or a
+/// table for the torso transcription's settings,
+/// `[mpc.problem.formulation.torso]` / `joint_torque_max = 9.0`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Formulation {
     /// The paper's: HROM's full state (legs included, 36 tangent entries + 27 inputs per knot),
     /// joint boxes, foot equalities.
@@ -127,8 +130,104 @@ pub enum Formulation {
     Full,
     /// Torso only (12 tangent entries + 15 inputs per knot): the massless legs are condensed out
     /// by inverse kinematics to the foot targets, which the full transcription holds by equality
-    /// anyway; the leg length is kept as a linearised reach bound. See [`crate::torso`].
-    Torso,
+    /// anyway; the leg length is kept as a linearised reach bound. See
+    /// [`crate::transcription::torso`].
+    Torso {
+        /// Bound on the plant's joint torques that the stance forces need,
+        /// `|J_pᵀ Rᵀ u_g,i| ≤ τ_max` per joint (N·m, linearised about the iterate's leg posture;
+        /// see [`hrom::kinematics::KneeLeg::torque_map`]). The plant applies more than this
+        /// share: its stance feed-forward maps the force at the ball's contact point (15 mm below
+        /// the foot centre, ≈ 0.3–0.5 N·m more on slopes) and adds PD and gravity compensation —
+        /// leave a margin to the motor limit. 0 (default) leaves the rows out.
+        joint_torque_max: f64,
+    },
+}
+
+impl Formulation {
+    /// Names of the transcriptions, as [`Formulation::as_str`] spells them.
+    pub const NAMES: [&'static str; 2] = ["full", "torso"];
+
+    /// The torso transcription without joint-torque rows (the [`MpcSettings`] default).
+    pub const fn torso() -> Self {
+        Formulation::Torso { joint_torque_max: 0.0 }
+    }
+
+    /// Stable snake-case name (`"full"`, `"torso"`; for logs, JSON and the CLI).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Formulation::Full => "full",
+            Formulation::Torso { .. } => "torso",
+        }
+    }
+
+    /// The transcription called `name` ([`Formulation::NAMES`]) with its default settings.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "full" => Some(Formulation::Full),
+            "torso" => Some(Formulation::torso()),
+            _ => None,
+        }
+    }
+
+    /// Validates the transcription's own settings; the error names the field.
+    pub fn validate(&self) -> Result<(), CollocError> {
+        match *self {
+            Formulation::Full => Ok(()),
+            Formulation::Torso { joint_torque_max } => check_range(
+                "formulation.joint_torque_max",
+                joint_torque_max,
+                joint_torque_max >= 0.0,
+                ">= 0 N·m",
+            ),
+        }
+    }
+}
+
+/// Serde form of the transcriptions with settings: `{ torso = { joint_torque_max = … } }`.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+enum FormulationTable {
+    Full {},
+    Torso {
+        #[serde(default)]
+        joint_torque_max: f64,
+    },
+}
+
+/// A transcription with its default settings as its name, otherwise as a table (so that a
+/// config laid over the defaults may replace it by either form).
+impl serde::Serialize for Formulation {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match *self {
+            Formulation::Torso { joint_torque_max } if joint_torque_max != 0.0 => {
+                FormulationTable::Torso { joint_torque_max }.serialize(s)
+            }
+            _ => s.serialize_str(self.as_str()),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Formulation {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Formulation;
+            fn expecting(&self, f: &mut core::fmt::Formatter) -> core::fmt::Result {
+                f.write_str("a transcription name (\"full\", \"torso\") or a table such as { torso = { joint_torque_max = 9.0 } }")
+            }
+            fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Formulation, E> {
+                Formulation::from_name(name).ok_or_else(|| E::unknown_variant(name, &Formulation::NAMES))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Formulation, A::Error> {
+                let t = serde::Deserialize::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(match t {
+                    FormulationTable::Full {} => Formulation::Full,
+                    FormulationTable::Torso { joint_torque_max } => Formulation::Torso { joint_torque_max },
+                })
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 /// The horizon and constraint data of one transcription.
@@ -157,15 +256,9 @@ pub struct ProblemSettings {
     pub reference: Reference,
     /// Cost weights.
     pub weights: Weights,
-    /// Transcription: `"full"` (default, the paper's) or `"torso"` (legs condensed out).
+    /// Transcription: [`Formulation::Full`] (default, the paper's) or [`Formulation::Torso`]
+    /// (legs condensed out), with the settings of that transcription.
     pub formulation: Formulation,
-    /// Bound on the plant's joint torques that the stance forces need, `|J_pᵀ Rᵀ u_g,i| ≤ τ_max`
-    /// per joint (N·m, linearised about the iterate's leg posture; see
-    /// [`hrom::kinematics::KneeLeg::torque_map`]). The plant applies more than this share: its stance
-    /// feed-forward maps the force at the ball's contact point (15 mm below the foot centre,
-    /// ≈ 0.3–0.5 N·m more on slopes) and adds PD and gravity compensation — leave a margin to
-    /// the motor limit. Torso transcription only; 0 (default) leaves it out.
-    pub joint_torque_max: f64,
 }
 
 impl Default for ProblemSettings {
@@ -181,7 +274,6 @@ impl Default for ProblemSettings {
             reference: Reference::default(),
             weights: Weights::default(),
             formulation: Formulation::Full,
-            joint_torque_max: 0.0,
         }
     }
 }
@@ -205,13 +297,7 @@ impl ProblemSettings {
         check_range("mu", self.mu, self.mu > 0.0, "> 0")?;
         check_range("thrust_max", self.thrust_max, self.thrust_max >= 0.0, ">= 0 N")?;
         check_range("grf_max", self.grf_max, self.grf_max > 0.0, "> 0 N")?;
-        check_range(
-            "joint_torque_max",
-            self.joint_torque_max,
-            self.joint_torque_max >= 0.0
-                && (self.joint_torque_max == 0.0 || self.formulation == Formulation::Torso),
-            ">= 0 N·m, and 0 unless formulation = \"torso\"",
-        )?;
+        self.formulation.validate()?;
         check_range("reference.height", self.reference.height, self.reference.height > 0.0, "> 0 m")?;
         check_range(
             "reference.lean",
@@ -367,7 +453,7 @@ impl Default for MpcSettings {
             problem: ProblemSettings {
                 knots: 9,
                 intervals_per_period: 8,
-                formulation: Formulation::Torso,
+                formulation: Formulation::torso(),
                 ..ProblemSettings::default()
             },
             scp: ScpSettings {

@@ -39,7 +39,7 @@ static GLOBAL: Counting = Counting;
 /// Both transcriptions; one test so that the counter sees one MPC at a time.
 #[test]
 fn mpc_tick_allocations() {
-    for formulation in [Formulation::Torso, Formulation::Full] {
+    for formulation in [Formulation::torso(), Formulation::Full] {
         println!("{formulation:?}:");
         count_tick_allocations(formulation);
     }

@@ -28,7 +28,7 @@ fn plan(deg: f64, formulation: Formulation, thrust_max: f64, terminal_velocity: 
 #[test]
 fn torso_plans_agree_with_full_plans() {
     for deg in [0.0, 45.0, 90.0] {
-        let t = plan(deg, Formulation::Torso, 78.48, false);
+        let t = plan(deg, Formulation::torso(), 78.48, false);
         let f = plan(deg, Formulation::Full, 78.48, false);
         let (rt, rf) = (&t.report, &f.report);
         assert_eq!(rt.status, ScpStatus::Converged, "{deg}°: {rt:?}");
@@ -57,15 +57,15 @@ fn torso_plans_agree_with_full_plans() {
 /// (terminal velocity required, as for the full one).
 #[test]
 fn torso_no_thrust_boundary() {
-    let below = plan(30.0, Formulation::Torso, 0.0, true);
+    let below = plan(30.0, Formulation::torso(), 0.0, true);
     assert_eq!(below.report.status, ScpStatus::Converged, "{:?}", below.report);
-    let above = plan(40.0, Formulation::Torso, 0.0, true);
+    let above = plan(40.0, Formulation::torso(), 0.0, true);
     assert_eq!(above.report.status, ScpStatus::Infeasible, "{:?}", above.report);
     assert!(above.report.max_virtual_control > 1e-6, "{:?}", above.report);
 }
 
 fn torso_settings() -> ProblemSettings {
-    ProblemSettings { formulation: Formulation::Torso, ..ProblemSettings::default() }
+    ProblemSettings { formulation: Formulation::torso(), ..ProblemSettings::default() }
 }
 
 fn plan_with(deg: f64, ps: ProblemSettings) -> Plan {
@@ -142,7 +142,7 @@ fn max_stance_torque(plan: &Plan) -> f64 {
 fn joint_torque_bound_holds_at_stance_knots() {
     let free = plan_with(45.0, torso_settings());
     let bound = 4.0;
-    let plan = plan_with(45.0, ProblemSettings { joint_torque_max: bound, ..torso_settings() });
+    let plan = plan_with(45.0, ProblemSettings { formulation: torque_bound(bound), ..torso_settings() });
     let (tf, tb) = (max_stance_torque(&free), max_stance_torque(&plan));
     println!(
         "stance torque: free {tf:.2} N·m, bounded {tb:.3} N·m; mean thrust {:.2} → {:.2} N",
@@ -154,14 +154,21 @@ fn joint_torque_bound_holds_at_stance_knots() {
     assert!(tb <= bound + 1e-4, "{tb} N·m > {bound}");
 }
 
-/// The torque rows exist only in the torso transcription: asking the full one for them is an
-/// error naming the field, not a silently ignored setting.
+/// The torso transcription with joint-torque rows at `tau_max` (N·m).
+fn torque_bound(tau_max: f64) -> Formulation {
+    Formulation::Torso { joint_torque_max: tau_max }
+}
+
+/// The torque rows are the torso transcription's own setting (the full one has none to
+/// ignore); a negative bound is an error naming the field.
 #[test]
-fn joint_torque_bound_needs_the_torso_transcription() {
+fn joint_torque_bound_is_validated() {
     let m = Model::new(Params::husky(), 0.5).unwrap();
-    let ps = ProblemSettings { joint_torque_max: 8.0, ..ProblemSettings::default() };
+    let ps = ProblemSettings { formulation: torque_bound(-1.0), ..ProblemSettings::default() };
     match Planner::new(m, ps, ScpSettings::default()) {
-        Err(colloc::CollocError::OutOfRange { field, .. }) => assert_eq!(field, "joint_torque_max"),
+        Err(colloc::CollocError::OutOfRange { field, .. }) => {
+            assert_eq!(field, "formulation.joint_torque_max")
+        }
         other => panic!("expected an error naming joint_torque_max, got {:?}", other.map(|_| ())),
     }
 }
@@ -173,7 +180,7 @@ fn joint_torque_bound_needs_the_torso_transcription() {
 fn torso_plans_meet_the_paper_form_defect_on_every_slope() {
     let mut last = -1.0;
     for deg in [0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0] {
-        let r = plan(deg, Formulation::Torso, 78.48, false).report;
+        let r = plan(deg, Formulation::torso(), 78.48, false).report;
         assert_eq!(r.status, ScpStatus::Converged, "{deg}°: {r:?}");
         assert!(r.max_defect_full <= 1e-6 && r.max_virtual_control <= 1e-8, "{deg}°: {r:?}");
         assert!(r.max_cone_use <= 1.0 + 1e-6, "{deg}°: {r:?}");
@@ -192,7 +199,7 @@ fn reach_and_torque_rows_stay_feasible_in_a_small_trust_region() {
     let scp = ScpSettings { trust_init: 0.05, ..ScpSettings::default() };
     let mut high = torso_settings();
     high.reference.height = 0.42;
-    let weak = ProblemSettings { joint_torque_max: 3.0, ..torso_settings() };
+    let weak = ProblemSettings { formulation: torque_bound(3.0), ..torso_settings() };
     for (deg, ps, what) in [(20.0, high, "reach"), (0.0, weak, "torque")] {
         let m = Model::new(p, f64::to_radians(deg)).unwrap();
         let r = Planner::new(m, ps, scp).unwrap().plan(0.0, &x0).unwrap().report;
@@ -212,7 +219,7 @@ fn lean_moves_footholds_down_the_slope_and_unloads_the_joints() {
     let run = |lean: f64| {
         let m = Model::new(p, deg.to_radians()).unwrap();
         let mut ps = ProblemSettings {
-            formulation: Formulation::Torso,
+            formulation: Formulation::torso(),
             thrust_max: 0.0,
             mu: 0.85,
             gait: colloc::GaitSchedule::walking_trot(),

@@ -407,13 +407,18 @@ mod tests {
         assert!(s.validate().unwrap_err().to_string().contains("mpc_rate_hz"));
         let s = Scenario::from_toml("[plant]\nslope_deg = 30").unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("plant.slope_deg"));
-        // the MPC transcription: names listed for an unknown one; torque rows need the torso one
+        // the MPC transcription: names listed for an unknown one; torque rows are the torso one's
         let e = Scenario::from_toml("[mpc.problem]\nformulation = \"fast\"").unwrap_err().to_string();
         assert!(e.contains("fast") && e.contains("torso") && e.contains("full"), "{e}");
-        let s = Scenario::from_toml("[mpc.problem]\nformulation = \"full\"\njoint_torque_max = 5.0").unwrap();
+        let e =
+            Scenario::from_toml("[mpc.problem]\nformulation = \"full\"\njoint_torque_max = 5.0").unwrap_err();
+        assert!(e.to_string().contains("joint_torque_max"), "{e}");
+        let s = Scenario::from_toml("[mpc.problem.formulation.torso]\njoint_torque_max = -1.0").unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("joint_torque_max"));
-        let s = Scenario::from_toml("[mpc.problem]\njoint_torque_max = -1.0").unwrap();
-        assert!(s.validate().unwrap_err().to_string().contains("joint_torque_max"));
+        let s = Scenario::from_toml("[mpc.problem]\nformulation = { torso = { joint_torque_max = 9.0 } }")
+            .unwrap();
+        assert_eq!(s.mpc.problem.formulation, colloc::Formulation::Torso { joint_torque_max: 9.0 });
+        assert_eq!(Scenario::from_toml(&toml::to_string(&s).unwrap()).unwrap(), s);
         Scenario::from_toml("[mpc.problem]\nformulation = \"full\"").unwrap().validate().unwrap();
         let s = Scenario { lean: 1.5, ..Default::default() };
         assert!(s.validate().unwrap_err().to_string().contains("lean"));

@@ -1,4 +1,5 @@
-//! The torso-only (condensed-leg) model and its Hermite–Simpson transcription.
+//! The torso model — HROM with its massless legs condensed out — and its Hermite–Simpson defect
+//! with the Jacobians of the torso transcription.
 //!
 //! HROM's legs are massless, and the transcription prescribes every foot at every knot (stance
 //! feet at their touchdown point, swing feet on the swing reference; swing feet carry no force).
@@ -15,14 +16,14 @@
 //! 18 entries of HROM's `x` (`vec(R)`, `p_b`, `ω_b`, `ṗ_b`, same order), the input the last 15 of
 //! `u` (`u_g`, `u_T`), the QP's tangent state the last 12 of the full tangent
 //! (`δθ, δp_b, δω, δṗ_b`). The defect is the paper's Eq. 14 on these 18 entries, the rotation rows
-//! projected on the tangent space of SO(3) exactly as in [`crate::transcription`].
+//! projected on the tangent space of SO(3) exactly as in [`crate::transcription::hermite`].
 //!
 //! What the condensation drops: the joint boxes (only the leg length, as a linearised reach bound, is kept by
-//! the QP, see the `condensed` module) and the leg-coordinate defects, which for massless legs are
-//! kinematics, not dynamics.
+//! the QP, see [`crate::transcription::torso`]) and the leg-coordinate defects, which for massless
+//! legs are kinematics, not dynamics.
 #![allow(non_snake_case)]
 
-use crate::transcription::{rotation_basis, rotation_projection};
+use crate::transcription::hermite::{rotation_basis, rotation_projection};
 use hrom::so3::skew;
 use hrom::{Input, Model, State, N_LEGS};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -38,7 +39,7 @@ pub const X_OFF: usize = hrom::layout::R;
 /// Offset of the torso input in HROM's `u`.
 pub const U_OFF: usize = hrom::layout::U_G;
 /// Offset of the torso tangent in the full tangent state.
-pub const T_OFF: usize = crate::transcription::T_TH;
+pub const T_OFF: usize = crate::transcription::hermite::T_TH;
 
 const R0: usize = 0;
 const P: usize = 9;
@@ -337,17 +338,6 @@ impl TorsoInterval {
     }
 }
 
-/// `x ⊕ δ` on the torso: vector parts add, `R ← R exp([δθ]×)`.
-pub fn retract(x: &TState, dx: &[f64]) -> TState {
-    let mut y = *x;
-    for i in 0..9 {
-        y[P + i] += dx[3 + i];
-    }
-    let r = rot(x) * hrom::so3::exp(&Vector3::new(dx[0], dx[1], dx[2]));
-    y.as_mut_slice()[R0..R0 + 9].copy_from_slice(r.as_slice());
-    y
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -370,6 +360,18 @@ mod tests {
             x[i] = g.next();
         }
         (x, TInput::from_fn(|_, _| 10.0 * g.next()))
+    }
+
+    /// `x ⊕ δ` on the torso: vector parts add, `R ← R exp([δθ]×)` (the QP's steps go through
+    /// HROM's [`crate::transcription::retract`]; this one is for differencing the torso model).
+    fn retract(x: &TState, dx: &[f64]) -> TState {
+        let mut y = *x;
+        for i in 0..9 {
+            y[P + i] += dx[3 + i];
+        }
+        let r = rot(x) * hrom::so3::exp(&Vector3::new(dx[0], dx[1], dx[2]));
+        y.as_mut_slice()[R0..R0 + 9].copy_from_slice(r.as_slice());
+        y
     }
 
     fn contacts(g: &mut Rng) -> [Vector3<f64>; N_LEGS] {

@@ -1,4 +1,5 @@
-//! Hermite–Simpson transcription of HROM (paper Eq. 13–14) in tangent coordinates on SO(3).
+//! The Hermite–Simpson defect of HROM (paper Eq. 13–14) and its Jacobians in tangent coordinates
+//! on SO(3): the maths both transcriptions build on.
 //!
 //! ## Rotation scheme
 //! The QP never sees `vec(R)`. Its state variables are tangent perturbations
