@@ -325,11 +325,7 @@ fn simulate(
         lean: sc.lean,
         reference_height_m: sc.mpc.problem.reference.height,
         gait: sc.gait.name().into(),
-        mpc_formulation: match sc.mpc.problem.formulation {
-            colloc::Formulation::Torso => "torso",
-            colloc::Formulation::Full => "full",
-        }
-        .into(),
+        mpc_formulation: sc.mpc.problem.formulation.as_str().into(),
         reached_distance: matches!(end, End::Completed),
         end: match &end {
             End::Completed => "completed",
