@@ -1,5 +1,5 @@
 //! The default 45° closed loop (`wair-cli simulate`'s defaults) against its summary recorded at
-//! commit `1603d67`, before colloc was restructured around `trait Transcription` (issue 13):
+//! commit `1603d67`, before colloc was restructured around `trait Transcription`:
 //! every number but the timing fields must be bit-identical.
 //!
 //! Ignored by default: it pins the closed loop as it was at `1603d67`, so any intended change of

@@ -1,8 +1,8 @@
 //! Pins colloc's numbers bit for bit: digests of open-loop plans (0 / 45 / 90°, both
 //! transcriptions) and of MPC tick sequences (both transcriptions, on the knot grid and at the
 //! closed loop's 50 Hz, with a reset and slope changes), recorded at commit `1603d67`, before the
-//! crate was restructured around `trait Transcription` (issue 13). A pure restructure keeps every
-//! one of them: same floating-point operations in the same order.
+//! crate was restructured around `trait Transcription`. The restructure kept every one of them
+//! bit for bit (same floating-point operations in the same order; no tolerance needed).
 //!
 //! A digest is FNV-1a over the `to_bits()` of every number of a plan — knot times, states,
 //! inputs, Hermite slopes, contact flags, foot targets — and of its report except the wall time.
