@@ -3,8 +3,8 @@ use colloc::Plan;
 use nalgebra::{Matrix3, Vector3};
 use sim::{Measurement, Plant, PlantInput};
 use wairlog::{
-    BodySample, ConeSample, GrfSample, JointSample, LinkShape, LinkVisual, LogWriter, MpcSample, Pose,
-    SceneFrame, ThrustSample,
+    BodySample, ConeSample, EstimateSample, GrfSample, JointSample, LinkShape, LinkVisual, LogWriter,
+    MpcSample, PlanSample, Point, Pose, SceneFrame, ThrustSample,
 };
 
 fn v3(v: &Vector3<f64>) -> [f64; 3] {
@@ -29,6 +29,8 @@ pub struct Recorder {
     scene: SceneFrame,
     weight_n: f64,
     mu: f64,
+    /// Reused `/plan` message.
+    plan: PlanSample,
 }
 
 impl Recorder {
@@ -52,7 +54,7 @@ impl Recorder {
                 shape: LinkShape::Sphere,
                 pose: Pose::default(),
                 size: [0.04, 0.04, 0.04],
-                color: [0.8, 0.5, 0.1, 1.0],
+                color: [0.65, 0.2, 0.75, 1.0],
             });
             for (part, len) in [("thigh", g.thigh), ("shin", g.shin)] {
                 scene.links.push(LinkVisual {
@@ -64,7 +66,7 @@ impl Recorder {
                 });
             }
         }
-        Self { writer, scene, weight_n, mu }
+        Self { writer, scene, weight_n, mu, plan: PlanSample::default() }
     }
 
     /// Stores the run configuration (JSON) in the log's metadata.
@@ -78,12 +80,12 @@ impl Recorder {
         let contact = m.feet.map(|f| f.contact);
         let force = m.feet.map(|f| v3(&f.force));
         let pos = m.feet.map(|f| v3(&f.contact_point));
-        self.writer.write_grf(t, &GrfSample::new(contact, force, pos))?;
+        self.writer.write(t, &GrfSample::new(contact, force, pos))?;
         let cone = m.feet.map(|f| if f.contact { sim::cone_use(&f.force, self.mu) } else { None });
-        self.writer.write_cone_use(t, &ConeSample::new(self.mu, contact, cone))?;
-        self.writer.write_thrust(t, &ThrustSample::new(v3(&applied.thrust), self.weight_n))?;
+        self.writer.write(t, &ConeSample::new(self.mu, contact, cone))?;
+        self.writer.write(t, &ThrustSample::new(v3(&applied.thrust), self.weight_n))?;
         let flat = |j: &sim::LegJoints| -> [f64; 12] { core::array::from_fn(|i| j[i / 3][i % 3]) };
-        self.writer.write_joints(t, &JointSample::new(flat(&m.q), flat(&m.qd), flat(&applied.torque)))?;
+        self.writer.write(t, &JointSample::new(flat(&m.q), flat(&m.qd), flat(&applied.torque)))?;
         let body = BodySample {
             position: v3(&m.position),
             rpy: rpy(&m.rotation),
@@ -91,7 +93,7 @@ impl Recorder {
             omega: v3(&m.omega),
             speed_along_slope: m.velocity.x,
         };
-        self.writer.write_body(t, &body)
+        self.writer.write(t, &body)
     }
 
     /// The 3D scene of one instant, with the planned body path of `plan`.
@@ -127,7 +129,8 @@ impl Recorder {
         self.writer.write_scene(wairlog::ns_from_secs(m.t), f)
     }
 
-    /// One MPC tick's statistics.
+    /// One MPC tick: its statistics (`/mpc`) and its plan over the horizon (`/plan`), at the
+    /// tick time `t` (s).
     pub fn mpc(&mut self, t: f64, plan: &Plan) -> Result<(), wairlog::Error> {
         let r = &plan.report;
         let s = MpcSample {
@@ -136,7 +139,22 @@ impl Recorder {
             scp_iterations: r.scp_iterations as u32,
             max_defect: r.max_defect,
         };
-        self.writer.write_mpc(wairlog::ns_from_secs(t), &s)
+        let ns = wairlog::ns_from_secs(t);
+        self.writer.write(ns, &s)?;
+        let t0 = plan.t.first().copied().unwrap_or(t);
+        self.plan.t0 = t0;
+        self.plan.dt.clear();
+        self.plan.dt.extend(plan.t.iter().map(|tk| tk - t0));
+        self.plan.points.clear();
+        self.plan.points.extend(plan.x.iter().map(|x| Point::from(v3(&hrom::layout::position(x)))));
+        self.plan.thrust.clear();
+        self.plan.thrust.extend(plan.u.iter().map(|u| Point::from(v3(&hrom::layout::thrust(u)))));
+        self.writer.write(ns, &self.plan)
+    }
+
+    /// The estimator against the truth (`/estimate`), at `s.t`.
+    pub fn estimate(&mut self, s: &EstimateSample) -> Result<(), wairlog::Error> {
+        self.writer.write(wairlog::ns_from_secs(s.t), s)
     }
 
     /// Finishes the log with the run's end status; returns the final path.

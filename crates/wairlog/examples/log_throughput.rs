@@ -61,18 +61,26 @@ fn main() -> Result<(), wairlog::Error> {
                 ns,
                 &MpcSample { solve_ms: 3.5, status: "Converged".into(), scp_iterations: 4, max_defect: 1e-7 },
             )?;
-            w.write_plan(ns, &PlanSample { t0: t, dt: vec![0.025; 21], points: vec![[x, 0.0, 0.2585]; 21] })?;
+            w.write_plan(
+                ns,
+                &PlanSample {
+                    t0: t,
+                    dt: vec![0.025; 21],
+                    points: vec![[x, 0.0, 0.2585].into(); 21],
+                    thrust: vec![[-30.0, 0.0, 10.0].into(); 21],
+                },
+            )?;
         }
     }
-    let n: u32 = wairlog::Topic::ALL.iter().map(|t| w.message_count(*t)).sum();
+    let n = w.total_messages();
     let path = w.finish(RunEnd::Completed)?;
     let wall = start.elapsed().as_secs_f64();
     let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     println!(
         "{sim_s} s simulated: {n} messages in {wall:.3} s wall ({:.0} msg/s, {:.2} ms wall per sim second, {:.1} µs/msg), file {:.2} MB",
-        f64::from(n) / wall,
+        n as f64 / wall,
         1e3 * wall / sim_s,
-        1e6 * wall / f64::from(n),
+        1e6 * wall / n as f64,
         bytes as f64 / 1e6
     );
     let t0 = Instant::now();

@@ -1,23 +1,26 @@
 //! Reading a wair log back into typed series (for `wair-cli report`).
 //!
 //! [`read`] loads the whole file, collects the `wair.run` record and decodes every message on a
-//! wair topic whose schema name matches. A topic with no messages gives `None`, so a report can
-//! skip the figure that needs it. A file without summary and footer (a process killed outright)
-//! is read up to its first damaged record and flagged [`WairLog::truncated`]; damage in a file that
-//! has a footer is an error.
+//! wair channel: JSON for the wair topics (into their [`WairTopic`] structs), protobuf for the
+//! Foxglove scene (with [`ReadOptions::scene`]). A topic with no messages gives `None`, so a
+//! report can skip the figure that needs it. A file without summary and footer (a process killed
+//! outright) is read up to its first damaged record and flagged [`WairLog::truncated`]; damage in
+//! a file that has a footer is an error. A log in an older layout ([`crate::topics::FORMAT`]) is
+//! [`Error::OldFormat`], naming the file.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use foxglove::messages::SceneUpdate;
 use mcap::records::Record;
-use serde::de::DeserializeOwned;
 
-use crate::error::Error;
-use crate::foxglove::SceneUpdate;
+use crate::error::{DecodeError, Error};
 use crate::geometry::{quat_rotate, Pose, Vec3};
 use crate::scene::{LinkShape, LinkVisual};
-use crate::series::{BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample};
-use crate::topics::{Topic, RUN_METADATA};
+use crate::series::{
+    BodySample, ConeSample, EstimateSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample,
+};
+use crate::topics::{WairTopic, FORMAT, RUN_METADATA, SCHEMA_SCENE, TOPIC_SCENE, TOPIC_TERRAIN};
 use crate::writer::RunEnd;
 
 /// Samples of one topic with their sim times.
@@ -133,6 +136,8 @@ pub struct WairLog {
     pub truncated: bool,
     /// Message count per topic name, for every channel in the file (wair or not).
     pub message_counts: BTreeMap<String, u64>,
+    /// Slope angle θ (rad) of the static scene (`/terrain`), if the log has one.
+    pub slope_rad: Option<f64>,
     /// `/grf`.
     pub grf: Option<Series<GrfSample>>,
     /// `/cone_use`.
@@ -150,6 +155,8 @@ pub struct WairLog {
     pub mpc: Option<Series<MpcSample>>,
     /// `/plan`.
     pub plan: Option<Series<PlanSample>>,
+    /// `/estimate`.
+    pub estimate: Option<Series<EstimateSample>>,
     /// `/scene`, decoded only with [`ReadOptions::scene`].
     pub scene: Option<Series<SceneSnapshot>>,
 }
@@ -162,25 +169,16 @@ pub fn read(path: impl AsRef<Path>) -> Result<WairLog, Error> {
     read_with(path, ReadOptions::default())
 }
 
-fn decode<T: DeserializeOwned>(path: &Path, topic: Topic, t: u64, data: &[u8]) -> Result<T, Error> {
-    serde_json::from_slice(data).map_err(|source| Error::Decode {
-        path: path.to_path_buf(),
-        topic: topic.name(),
-        log_time_ns: t,
-        source,
-    })
+fn decode_err(path: &Path, topic: &str, t: u64, source: DecodeError) -> Error {
+    Error::Decode { path: path.to_path_buf(), topic: topic.to_owned(), log_time_ns: t, source }
 }
 
-fn push<T: DeserializeOwned>(
-    series: &mut Option<Series<T>>,
-    path: &Path,
-    topic: Topic,
-    t: u64,
-    data: &[u8],
-) -> Result<(), Error> {
-    let s = decode(path, topic, t, data)?;
-    series.get_or_insert_with(Series::default).push(t, s);
-    Ok(())
+fn decode_json<T: WairTopic>(path: &Path, t: u64, data: &[u8]) -> Result<T, Error> {
+    serde_json::from_slice(data).map_err(|e| decode_err(path, T::TOPIC, t, e.into()))
+}
+
+fn decode_scene(path: &Path, topic: &str, t: u64, data: &[u8]) -> Result<SceneUpdate, Error> {
+    <SceneUpdate as prost::Message>::decode(data).map_err(|e| decode_err(path, topic, t, e.into()))
 }
 
 fn run_info(raw: BTreeMap<String, String>) -> RunInfo {
@@ -195,49 +193,67 @@ fn run_info(raw: BTreeMap<String, String>) -> RunInfo {
     }
 }
 
-fn arrow_sample(a: &crate::foxglove::ArrowPrimitive, m_per_n: f64) -> ArrowSample {
-    let pose: Pose = a.pose.into();
+fn vec3(v: Option<foxglove::messages::Vector3>) -> Vec3 {
+    v.map_or([0.0; 3], |v| [v.x, v.y, v.z])
+}
+
+fn plain_pose(p: Option<foxglove::messages::Pose>) -> Pose {
+    let p = p.unwrap_or_default();
+    let q = p.orientation.map_or([0.0, 0.0, 0.0, 1.0], |q| [q.x, q.y, q.z, q.w]);
+    Pose { position: vec3(p.position), orientation: q }
+}
+
+fn rgba(c: Option<foxglove::messages::Color>) -> [f64; 4] {
+    c.map_or([1.0; 4], |c| [c.r, c.g, c.b, c.a])
+}
+
+fn meta(e: &foxglove::messages::SceneEntity, key: &str) -> Option<f64> {
+    e.metadata.iter().find(|kv| kv.key == key).and_then(|kv| kv.value.parse().ok())
+}
+
+fn arrow_sample(a: &foxglove::messages::ArrowPrimitive, m_per_n: f64) -> ArrowSample {
+    let pose = plain_pose(a.pose);
     let len = a.shaft_length + a.head_length;
     let d = quat_rotate(pose.orientation, [1.0, 0.0, 0.0]);
     let k = if m_per_n > 0.0 { len / m_per_n } else { 0.0 };
     ArrowSample { tail: pose.position, force: [d[0] * k, d[1] * k, d[2] * k] }
 }
 
+/// The slope angle of a `/terrain` message (entity `slope`, metadata `slope_deg`).
+fn terrain_slope(u: &SceneUpdate) -> Option<f64> {
+    u.entities.iter().find(|e| e.id == "slope").and_then(|e| meta(e, "slope_deg")).map(f64::to_radians)
+}
+
 fn snapshot(u: &SceneUpdate) -> SceneSnapshot {
     let mut s = SceneSnapshot::default();
     for e in &u.entities {
-        let m_per_n = e.meta("m_per_n").and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+        let m_per_n = meta(e, "m_per_n").unwrap_or(0.0);
         match e.id.as_str() {
-            "slope" => {
-                s.slope_rad =
-                    e.meta("slope_deg").and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).to_radians();
-            }
-            "feet" => s.feet.extend(e.spheres.iter().map(|p| Vec3::from(p.pose.position))),
+            "feet" => s.feet.extend(e.spheres.iter().map(|p| plain_pose(p.pose).position)),
             "grf" => s.grf.extend(e.arrows.iter().map(|a| arrow_sample(a, m_per_n))),
             "thrust" => s.thrust = e.arrows.first().map(|a| arrow_sample(a, m_per_n)),
             "plan" => {
                 if let Some(l) = e.lines.first() {
-                    s.plan.extend(l.points.iter().map(|p| Vec3::from(*p)));
+                    s.plan.extend(l.points.iter().map(|p| [p.x, p.y, p.z]));
                 }
             }
             id => {
                 let Some(name) = id.strip_prefix("link/") else {
                     continue;
                 };
-                let c = |c: crate::foxglove::Color| [c.r, c.g, c.b, c.a];
-                let link = |shape, pose, size: crate::foxglove::Vector3, color| LinkVisual {
+                let link = |shape, pose, size, color| LinkVisual {
                     name: name.to_owned(),
                     shape,
-                    pose,
-                    size: size.into(),
-                    color,
+                    pose: plain_pose(pose),
+                    size: vec3(size),
+                    color: rgba(color),
                 };
                 if let Some(p) = e.cubes.first() {
-                    s.links.push(link(LinkShape::Box, p.pose.into(), p.size, c(p.color)));
+                    s.links.push(link(LinkShape::Box, p.pose, p.size, p.color));
                 } else if let Some(p) = e.spheres.first() {
-                    s.links.push(link(LinkShape::Sphere, p.pose.into(), p.size, c(p.color)));
+                    s.links.push(link(LinkShape::Sphere, p.pose, p.size, p.color));
                 } else if let Some(p) = e.cylinders.first() {
-                    s.links.push(link(LinkShape::Cylinder, p.pose.into(), p.size, c(p.color)));
+                    s.links.push(link(LinkShape::Cylinder, p.pose, p.size, p.color));
                 }
             }
         }
@@ -245,23 +261,64 @@ fn snapshot(u: &SceneUpdate) -> SceneSnapshot {
     s
 }
 
+/// The file's bytes, checked for the MCAP magic, and whether it has a footer.
+fn load(path: &Path) -> Result<(Vec<u8>, bool), Error> {
+    let buf = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    if !buf.starts_with(mcap::MAGIC) {
+        return Err(Error::NotMcap { path: path.to_path_buf(), source: mcap::McapError::BadMagic });
+    }
+    let has_footer = mcap::read::footer(&buf).is_ok();
+    Ok((buf, has_footer))
+}
+
+/// `Err(OldFormat)` for a channel of the pre-SDK layout (every channel JSON, `/scene` too).
+fn check_layout(path: &Path, c: &mcap::Channel<'_>) -> Result<(), Error> {
+    if c.topic == TOPIC_SCENE && c.message_encoding == "json" {
+        return Err(Error::OldFormat { path: path.to_path_buf(), found: "wair-log/1 (JSON scene)".into() });
+    }
+    Ok(())
+}
+
+/// `msg` decoded into `series` if it is on `T`'s channel with `T`'s schema; `Ok(false)` if not.
+fn take<T: WairTopic>(
+    series: &mut Option<Series<T>>,
+    path: &Path,
+    msg: &mcap::Message<'_>,
+) -> Result<bool, Error> {
+    if !is_channel::<T>(&msg.channel) {
+        return Ok(false);
+    }
+    let s = decode_json::<T>(path, msg.log_time, &msg.data)?;
+    series.get_or_insert_with(Series::default).push(msg.log_time, s);
+    Ok(true)
+}
+
+fn is_channel<T: WairTopic>(c: &mcap::Channel<'_>) -> bool {
+    c.topic == T::TOPIC
+        && c.message_encoding == "json"
+        && c.schema.as_ref().is_some_and(|s| s.name == T::SCHEMA)
+}
+
+fn is_scene_channel(c: &mcap::Channel<'_>) -> bool {
+    (c.topic == TOPIC_SCENE || c.topic == TOPIC_TERRAIN)
+        && c.message_encoding == "protobuf"
+        && c.schema.as_ref().is_some_and(|s| s.name == SCHEMA_SCENE)
+}
+
 /// Reads a wair log: the `wair.run` record, message counts, and the typed series.
 ///
 /// # Errors
 /// [`Error::Read`] if the file cannot be read; [`Error::NotMcap`] if it is not MCAP or is
 /// damaged; [`Error::NotWairLog`] if it is MCAP without wair channels or `wair.run`;
-/// [`Error::Decode`] if a wair message does not match its schema. All name the file.
+/// [`Error::OldFormat`] for a log in an older layout; [`Error::Decode`] if a wair message does
+/// not match its schema. All name the file.
 pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, Error> {
     let path = path.as_ref();
-    let buf = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let (buf, has_footer) = load(path)?;
+    // A file without a footer (killed writer) is read as far as it is intact.
+    let options = if has_footer { Default::default() } else { mcap::read::Options::IgnoreEndMagic.into() };
     let not_mcap = |source| Error::NotMcap { path: path.to_path_buf(), source };
     let mut log = WairLog { path: path.to_path_buf(), ..WairLog::default() };
-    if !buf.starts_with(mcap::MAGIC) {
-        return Err(not_mcap(mcap::McapError::BadMagic));
-    }
-    // A file without a footer (killed writer) is read as far as it is intact.
-    let has_footer = mcap::read::footer(&buf).is_ok();
-    let options = if has_footer { Default::default() } else { mcap::read::Options::IgnoreEndMagic.into() };
     // Pass 1, top-level records: metadata (chunks are skipped, not decompressed).
     for rec in mcap::read::LinearReader::new_with_options(&buf, options).map_err(not_mcap)? {
         match rec {
@@ -276,13 +333,20 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
             Err(e) => return Err(not_mcap(e)),
         }
     }
-    // Pass 2, messages.
+    if let Some(found) = log.run.as_ref().and_then(|r| r.raw.get("format")) {
+        if found != FORMAT {
+            return Err(Error::OldFormat { path: path.to_path_buf(), found: found.clone() });
+        }
+    }
     let mut wair_channels = 0usize;
     if has_footer {
         if let Some(summary) = mcap::Summary::read(&buf).map_err(not_mcap)? {
-            wair_channels = summary.channels.values().filter(|c| is_wair_channel(c)).count();
+            for c in summary.channels.values() {
+                check_layout(path, c)?;
+            }
         }
     }
+    // Pass 2, messages. Scene snapshots get the slope angle of `/terrain` at the end.
     for msg in mcap::MessageStream::new_with_options(&buf, options).map_err(not_mcap)? {
         let msg = match msg {
             Ok(m) => m,
@@ -293,38 +357,32 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
             Err(e) => return Err(not_mcap(e)),
         };
         *log.message_counts.entry(msg.channel.topic.clone()).or_insert(0) += 1;
-        if !is_wair_channel(&msg.channel) {
+        check_layout(path, &msg.channel)?;
+        if is_scene_channel(&msg.channel) {
+            wair_channels += 1;
+            if msg.channel.topic == TOPIC_TERRAIN {
+                let u = decode_scene(path, TOPIC_TERRAIN, msg.log_time, &msg.data)?;
+                log.slope_rad = log.slope_rad.or(terrain_slope(&u));
+            } else if opts.scene {
+                let u = decode_scene(path, TOPIC_SCENE, msg.log_time, &msg.data)?;
+                log.scene.get_or_insert_with(Series::default).push(msg.log_time, snapshot(&u));
+            }
             continue;
         }
-        wair_channels = wair_channels.max(1);
-        let Some(topic) = Topic::from_name(&msg.channel.topic) else {
-            continue;
-        };
-        let (t, d) = (msg.log_time, &msg.data[..]);
-        match topic {
-            Topic::Tf => {}
-            Topic::Scene => {
-                if opts.scene {
-                    let u: SceneUpdate = decode(path, topic, t, d)?;
-                    log.scene.get_or_insert_with(Series::default).push(t, snapshot(&u));
-                }
-            }
-            Topic::Grf => push(&mut log.grf, path, topic, t, d)?,
-            Topic::ConeUse => push(&mut log.cone_use, path, topic, t, d)?,
-            Topic::Thrust => push(&mut log.thrust, path, topic, t, d)?,
-            Topic::Joints => {
-                let mut s: JointSample = decode(path, topic, t, d)?;
-                if log.joint_names.is_empty() {
-                    log.joint_names = std::mem::take(&mut s.names);
-                } else {
-                    s.names = Vec::new();
-                }
-                log.joints.get_or_insert_with(Series::default).push(t, s);
-            }
-            Topic::Body => push(&mut log.body, path, topic, t, d)?,
-            Topic::Mpc => push(&mut log.mpc, path, topic, t, d)?,
-            Topic::Plan => push(&mut log.plan, path, topic, t, d)?,
+        let found = take(&mut log.grf, path, &msg)?
+            || take(&mut log.cone_use, path, &msg)?
+            || take(&mut log.thrust, path, &msg)?
+            || take_joints(&mut log, path, &msg)?
+            || take(&mut log.body, path, &msg)?
+            || take(&mut log.mpc, path, &msg)?
+            || take(&mut log.plan, path, &msg)?
+            || take(&mut log.estimate, path, &msg)?;
+        if found {
+            wair_channels += 1;
         }
+    }
+    if let (Some(scene), Some(slope)) = (log.scene.as_mut(), log.slope_rad) {
+        scene.samples.iter_mut().for_each(|s| s.slope_rad = slope);
     }
     if wair_channels == 0 && log.run.is_none() {
         return Err(Error::NotWairLog { path: path.to_path_buf() });
@@ -332,6 +390,40 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
     Ok(log)
 }
 
-fn is_wair_channel(c: &mcap::Channel<'_>) -> bool {
-    Topic::from_name(&c.topic).is_some_and(|t| c.schema.as_ref().is_some_and(|s| s.name == t.schema_name()))
+fn take_joints(log: &mut WairLog, path: &Path, msg: &mcap::Message<'_>) -> Result<bool, Error> {
+    if !is_channel::<JointSample>(&msg.channel) {
+        return Ok(false);
+    }
+    let mut s = decode_json::<JointSample>(path, msg.log_time, &msg.data)?;
+    if log.joint_names.is_empty() {
+        log.joint_names = std::mem::take(&mut s.names);
+    } else {
+        s.names = Vec::new();
+    }
+    log.joints.get_or_insert_with(Series::default).push(msg.log_time, s);
+    Ok(true)
+}
+
+/// Reads one wair topic of a log, whatever its type: e.g. a topic added after [`WairLog`] got its
+/// fields. `None` if the file has no message on `T::TOPIC`.
+///
+/// # Errors
+/// As [`read_with`] (without the `wair.run` and old-layout checks).
+pub fn read_topic<T: WairTopic>(path: impl AsRef<Path>) -> Result<Option<Series<T>>, Error> {
+    let path = path.as_ref();
+    let (buf, has_footer) = load(path)?;
+    // A file without a footer (killed writer) is read as far as it is intact.
+    let options = if has_footer { Default::default() } else { mcap::read::Options::IgnoreEndMagic.into() };
+    let not_mcap = |source| Error::NotMcap { path: path.to_path_buf(), source };
+    let mut series = None;
+    for msg in mcap::MessageStream::new_with_options(&buf, options).map_err(not_mcap)? {
+        match msg {
+            Ok(m) => {
+                take(&mut series, path, &m)?;
+            }
+            Err(_) if !has_footer => break,
+            Err(e) => return Err(not_mcap(e)),
+        }
+    }
+    Ok(series)
 }

@@ -1,21 +1,24 @@
 //! The 3D scene: a caller-friendly [`SceneFrame`] (plain poses in the slope frame S) turned into
-//! `foxglove.SceneUpdate` (`/scene`) and `foxglove.FrameTransforms` (`/tf`).
+//! the SDK's protobuf `foxglove.SceneUpdate` (`/scene`, `/terrain`) and `foxglove.FrameTransforms`
+//! (`/tf`).
 //!
 //! Frames: `world` (W, gravity-aligned, z up) → `slope` (S = W rotated about y by −θ) → `body`
-//! (torso COM) → one frame per link (named as the link). Scene entities are drawn in `slope`; choose
-//! `world` as the display frame in Foxglove to see the slope as a slope.
+//! (torso COM). Scene entities are drawn in `slope`; choose `world` as the display frame in
+//! Foxglove to see the slope as a slope, and follow `body` to ride along with the robot.
 //!
-//! Entities (ids): `slope` (a thin box and a 0.5 m grid on z = 0), `link/<name>` (one primitive per
-//! link), `feet` (spheres), `grf` (one arrow per stance foot), `thrust` (an arrow at the COM),
-//! `plan` (the planned COM path, a line strip). Arrow entities carry their scale in metadata key
-//! `m_per_n`; `slope` carries `slope_deg`.
+//! Entities (ids) on `/scene`: `link/<name>` (one primitive per link), `feet` (spheres), `grf`
+//! (one arrow per stance foot), `thrust` (an arrow at the COM), `plan` (the planned COM path, a
+//! line strip). On `/terrain`: `slope` (a thin box and a 0.5 m grid on z = 0, frame-locked,
+//! lifetime 0 = until replaced). Arrow entities carry their scale in metadata key `m_per_n`;
+//! `slope` carries `slope_deg`.
 
+use foxglove::messages::{
+    line_primitive, ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms,
+    KeyValuePair, LinePrimitive, Point3, Pose as FxPose, Quaternion, SceneEntity, SceneUpdate,
+    SpherePrimitive, Timestamp, Vector3,
+};
 use serde::{Deserialize, Serialize};
 
-use crate::foxglove::{
-    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, KeyValuePair,
-    LinePrimitive, Pose as FxPose, SceneEntity, SceneUpdate, Time, Vector3,
-};
 use crate::geometry::{norm, quat_x_to, slope_in_world, Pose, Vec3, QUAT_IDENTITY};
 
 /// Frame id of the gravity-aligned world W.
@@ -40,8 +43,7 @@ pub enum LinkShape {
 /// One link of the robot as drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LinkVisual {
-    /// Link name, also its tf frame id (e.g. `FR_thigh`); must differ from `world`, `slope`,
-    /// `body` and the other links.
+    /// Link name (e.g. `FR_thigh`), unique among the links; the entity id is `link/<name>`.
     pub name: String,
     /// Shape.
     pub shape: LinkShape,
@@ -77,7 +79,7 @@ pub struct SceneFrame {
     pub planned_path: Vec<Vec3>,
 }
 
-/// How the scene is drawn. Defaults suit Husky (0.4 m long) on a few metres of slope.
+/// How the scene is drawn. Defaults suit Husky (0.4 m long) on the default 2 m climb.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SceneStyle {
@@ -85,9 +87,10 @@ pub struct SceneStyle {
     pub m_per_n: f64,
     /// Foot sphere diameter (m). Default 0.04.
     pub foot_diameter: f64,
-    /// Slope surface extent along S x (m), from `slope_x0`. Default 8.
+    /// Slope surface extent along S x (m), from `slope_x0`. Default 4 (the default 2 m climb
+    /// with the robot's length and a margin on both ends).
     pub slope_length: f64,
-    /// Slope surface start along S x (m). Default −1.
+    /// Slope surface start along S x (m). Default −0.5.
     pub slope_x0: f64,
     /// Slope surface width along S y (m), centred on y = 0. Default 2.
     pub slope_width: f64,
@@ -100,8 +103,8 @@ impl Default for SceneStyle {
         Self {
             m_per_n: 0.01,
             foot_diameter: 0.04,
-            slope_length: 8.0,
-            slope_x0: -1.0,
+            slope_length: 4.0,
+            slope_x0: -0.5,
             slope_width: 2.0,
             slope_color: [0.55, 0.55, 0.5, 1.0],
         }
@@ -111,28 +114,54 @@ impl Default for SceneStyle {
 const SLOPE_THICKNESS: f64 = 0.01;
 const GRID_STEP: f64 = 0.5;
 
+/// Sim time (ns) as a Foxglove timestamp (saturates at `u32::MAX` seconds, ~136 years).
+pub fn timestamp(t_ns: u64) -> Timestamp {
+    let sec = (t_ns / 1_000_000_000).min(u64::from(u32::MAX)) as u32;
+    Timestamp::new(sec, (t_ns % 1_000_000_000) as u32)
+}
+
+fn v3(v: Vec3) -> Vector3 {
+    Vector3 { x: v[0], y: v[1], z: v[2] }
+}
+
+fn p3(v: Vec3) -> Point3 {
+    Point3 { x: v[0], y: v[1], z: v[2] }
+}
+
+fn color(c: [f64; 4]) -> Option<Color> {
+    Some(Color { r: c[0], g: c[1], b: c[2], a: c[3] })
+}
+
+fn quat(q: [f64; 4]) -> Quaternion {
+    Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] }
+}
+
+fn pose(p: Pose) -> Option<FxPose> {
+    Some(FxPose { position: Some(v3(p.position)), orientation: Some(quat(p.orientation)) })
+}
+
 fn kv(key: &str, value: String) -> KeyValuePair {
     KeyValuePair { key: key.to_owned(), value }
 }
 
-fn entity(t: Time, id: String) -> SceneEntity {
-    SceneEntity { timestamp: t, frame_id: FRAME_SLOPE.to_owned(), id, ..SceneEntity::default() }
+fn entity(t: Timestamp, id: String) -> SceneEntity {
+    SceneEntity { timestamp: Some(t), frame_id: FRAME_SLOPE.to_owned(), id, ..SceneEntity::default() }
 }
 
 /// An arrow from `tail` along `v` (N) scaled by `m_per_n`; `None` if shorter than 1 mm.
-fn arrow(tail: Vec3, v: Vec3, m_per_n: f64, color: [f64; 4]) -> Option<ArrowPrimitive> {
+fn arrow(tail: Vec3, v: Vec3, m_per_n: f64, c: [f64; 4]) -> Option<ArrowPrimitive> {
     let len = norm(v) * m_per_n;
     if !(len.is_finite() && len > 1e-3) {
         return None;
     }
     let head = (0.25 * len).min(0.04);
     Some(ArrowPrimitive {
-        pose: Pose { position: tail, orientation: quat_x_to(v) }.into(),
+        pose: pose(Pose { position: tail, orientation: quat_x_to(v) }),
         shaft_length: len - head,
         shaft_diameter: 0.008,
         head_length: head,
         head_diameter: 0.02,
-        color: color.into(),
+        color: color(c),
     })
 }
 
@@ -145,17 +174,19 @@ fn cone_color(cone_use: Option<f64>) -> [f64; 4] {
     }
 }
 
-fn slope_entity(t: Time, f: &SceneFrame, s: &SceneStyle) -> SceneEntity {
-    let mut e = entity(t, "slope".to_owned());
-    e.metadata.push(kv("slope_deg", format!("{}", f.slope_rad.to_degrees())));
+/// The `/terrain` message: the static scene (slope surface and grid) for slope angle
+/// `slope_rad`, frame-locked to `slope` so that it stays put whatever time a viewer is at.
+pub fn terrain_update(t_ns: u64, slope_rad: f64, s: &SceneStyle) -> SceneUpdate {
+    let mut e = entity(timestamp(t_ns), "slope".to_owned());
+    e.frame_locked = true;
+    e.metadata.push(kv("slope_deg", format!("{}", slope_rad.to_degrees())));
     e.cubes.push(CubePrimitive {
-        pose: Pose {
+        pose: pose(Pose {
             position: [s.slope_x0 + 0.5 * s.slope_length, 0.0, -0.5 * SLOPE_THICKNESS],
             orientation: QUAT_IDENTITY,
-        }
-        .into(),
-        size: [s.slope_length, s.slope_width, SLOPE_THICKNESS].into(),
-        color: s.slope_color.into(),
+        }),
+        size: Some(v3([s.slope_length, s.slope_width, SLOPE_THICKNESS])),
+        color: color(s.slope_color),
     });
     let mut points = Vec::new();
     let (x0, x1, hw) = (s.slope_x0, s.slope_x0 + s.slope_length, 0.5 * s.slope_width);
@@ -163,41 +194,38 @@ fn slope_entity(t: Time, f: &SceneFrame, s: &SceneStyle) -> SceneEntity {
     let nx = (s.slope_length / GRID_STEP).floor() as usize;
     for i in 0..=nx {
         let x = x0 + i as f64 * GRID_STEP;
-        points.push(Vector3::from([x, -hw, z]));
-        points.push(Vector3::from([x, hw, z]));
+        points.push(p3([x, -hw, z]));
+        points.push(p3([x, hw, z]));
     }
     let ny = (s.slope_width / GRID_STEP).floor() as usize;
     for j in 0..=ny {
         let y = -hw + j as f64 * GRID_STEP;
-        points.push(Vector3::from([x0, y, z]));
-        points.push(Vector3::from([x1, y, z]));
+        points.push(p3([x0, y, z]));
+        points.push(p3([x1, y, z]));
     }
     e.lines.push(LinePrimitive {
-        kind: LinePrimitive::LINE_LIST,
-        pose: Pose::IDENTITY.into(),
+        r#type: line_primitive::Type::LineList as i32,
+        pose: pose(Pose::IDENTITY),
         thickness: 0.005,
         scale_invariant: false,
         points,
-        color: [0.3, 0.3, 0.3, 1.0].into(),
+        color: color([0.3, 0.3, 0.3, 1.0]),
         colors: Vec::new(),
         indices: Vec::new(),
     });
-    e
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
 }
 
-/// The `/scene` message for one frame.
+/// The `/scene` message for one frame (everything that moves).
 pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
-    let t = Time::from_ns(t_ns);
-    let mut entities = Vec::with_capacity(f.links.len() + 5);
-    entities.push(slope_entity(t, f, s));
+    let t = timestamp(t_ns);
+    let mut entities = Vec::with_capacity(f.links.len() + 4);
     for l in &f.links {
         let mut e = entity(t, format!("link/{}", l.name));
-        let pose: FxPose = l.pose.into();
-        let size: Vector3 = l.size.into();
-        let color: Color = l.color.into();
+        let (pose, size, color) = (pose(l.pose), Some(v3(l.size)), color(l.color));
         match l.shape {
             LinkShape::Box => e.cubes.push(CubePrimitive { pose, size, color }),
-            LinkShape::Sphere => e.spheres.push(CubePrimitive { pose, size, color }),
+            LinkShape::Sphere => e.spheres.push(SpherePrimitive { pose, size, color }),
             LinkShape::Cylinder => {
                 e.cylinders.push(CylinderPrimitive { pose, size, bottom_scale: 1.0, top_scale: 1.0, color })
             }
@@ -206,11 +234,11 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
     }
     let mut feet = entity(t, "feet".to_owned());
     for (i, p) in f.feet.iter().enumerate() {
-        let color = if f.contact[i] { [0.1, 0.1, 0.1, 1.0] } else { [0.6, 0.6, 0.6, 1.0] };
-        feet.spheres.push(CubePrimitive {
-            pose: Pose { position: *p, orientation: QUAT_IDENTITY }.into(),
-            size: [s.foot_diameter; 3].into(),
-            color: color.into(),
+        let c = if f.contact[i] { [0.1, 0.1, 0.1, 1.0] } else { [0.6, 0.6, 0.6, 1.0] };
+        feet.spheres.push(SpherePrimitive {
+            pose: pose(Pose { position: *p, orientation: QUAT_IDENTITY }),
+            size: Some(v3([s.foot_diameter; 3])),
+            color: color(c),
         });
     }
     entities.push(feet);
@@ -218,8 +246,7 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
     grf.metadata.push(kv("m_per_n", format!("{}", s.m_per_n)));
     for i in 0..4 {
         if f.contact[i] {
-            let c = cone_color(f.cone_use[i]);
-            grf.arrows.extend(arrow(f.feet[i], f.grf[i], s.m_per_n, c));
+            grf.arrows.extend(arrow(f.feet[i], f.grf[i], s.m_per_n, cone_color(f.cone_use[i])));
         }
     }
     entities.push(grf);
@@ -230,12 +257,12 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
     let mut plan = entity(t, "plan".to_owned());
     if f.planned_path.len() >= 2 {
         plan.lines.push(LinePrimitive {
-            kind: LinePrimitive::LINE_STRIP,
-            pose: Pose::IDENTITY.into(),
+            r#type: line_primitive::Type::LineStrip as i32,
+            pose: pose(Pose::IDENTITY),
             thickness: 0.01,
             scale_invariant: false,
-            points: f.planned_path.iter().map(|p| Vector3::from(*p)).collect(),
-            color: [1.0, 0.8, 0.0, 1.0].into(),
+            points: f.planned_path.iter().map(|p| p3(*p)).collect(),
+            color: color([1.0, 0.8, 0.0, 1.0]),
             colors: Vec::new(),
             indices: Vec::new(),
         });
@@ -244,30 +271,28 @@ pub fn scene_update(t_ns: u64, f: &SceneFrame, s: &SceneStyle) -> SceneUpdate {
     SceneUpdate { deletions: Vec::new(), entities }
 }
 
-fn transform(t: Time, parent: &str, child: &str, p: Pose) -> FrameTransform {
-    let fx: FxPose = p.into();
+fn transform(t: Timestamp, parent: &str, child: &str, p: Pose) -> FrameTransform {
     FrameTransform {
-        timestamp: t,
+        timestamp: Some(t),
         parent_frame_id: parent.to_owned(),
         child_frame_id: child.to_owned(),
-        translation: fx.position,
-        rotation: fx.orientation,
+        translation: Some(v3(p.position)),
+        rotation: Some(quat(p.orientation)),
     }
 }
 
-/// The `/tf` message for one frame: world → slope, slope → body, body → each link.
+/// The `/tf` message for one frame: world → slope, slope → body.
 pub fn frame_transforms(t_ns: u64, f: &SceneFrame) -> FrameTransforms {
-    let t = Time::from_ns(t_ns);
-    let mut transforms = Vec::with_capacity(2 + f.links.len());
-    transforms.push(transform(
-        t,
-        FRAME_WORLD,
-        FRAME_SLOPE,
-        Pose { position: [0.0; 3], orientation: slope_in_world(f.slope_rad) },
-    ));
-    transforms.push(transform(t, FRAME_SLOPE, FRAME_BODY, f.body));
-    for l in &f.links {
-        transforms.push(transform(t, FRAME_BODY, &l.name, f.body.relative(&l.pose)));
+    let t = timestamp(t_ns);
+    FrameTransforms {
+        transforms: vec![
+            transform(
+                t,
+                FRAME_WORLD,
+                FRAME_SLOPE,
+                Pose { position: [0.0; 3], orientation: slope_in_world(f.slope_rad) },
+            ),
+            transform(t, FRAME_SLOPE, FRAME_BODY, f.body),
+        ],
     }
-    FrameTransforms { transforms }
 }

@@ -1,4 +1,4 @@
-//! [`LogWriter`]: the MCAP log of one run.
+//! [`LogWriter`]: the MCAP log of one run, written through the Foxglove SDK.
 //!
 //! # File policy: nothing written is lost, no half-written file looks valid
 //!
@@ -14,20 +14,37 @@
 //!   `*.mcap` mistakes for a finished run.
 //! - A process killed outright (SIGKILL, power loss) leaves `<path>.partial` without a footer.
 //!
-//! Timestamps: `log_time` = `publish_time` = sim time in ns (see [`ns_from_secs`]).
+//! # Through the SDK
+//!
+//! Each writer has its own [`foxglove::Context`] (never the global one, so parallel sweeps do not
+//! mix their channels) with one MCAP sink; with [`LogOptions::live`] the context is the live
+//! server's, and every message also goes to the connected Foxglove clients. Every message is
+//! logged with an explicit log time = sim time in ns (`Channel::log_with_time`; the MCAP
+//! `publish_time` is the same). Compression is zstd on the calling thread (`compression_threads
+//! = 0`): no worker pool, and two runs that log the same messages give byte-identical files.
+//!
+//! Errors: the SDK reports a failing sink only as a `tracing` warning. The file under the MCAP
+//! writer therefore latches the first I/O error, and the next `write_*` call (or `finish`) returns
+//! it as [`Error::Write`] naming the file.
 
+use std::any::TypeId;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
-use mcap::records::{MessageHeader, Metadata};
+use foxglove::messages::{FrameTransforms, SceneUpdate};
+use foxglove::{Channel, Context, Encode, FoxgloveError, McapWriterHandle, PartialMetadata, RawChannel};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-use crate::scene::{frame_transforms, scene_update, SceneFrame, SceneStyle};
+use crate::live::{LiveServer, Pacer};
+use crate::scene::{frame_transforms, scene_update, terrain_update, SceneFrame, SceneStyle};
 use crate::series::{BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample};
-use crate::topics::{Topic, FORMAT, MESSAGE_ENCODING, RUN_METADATA, SCHEMA_ENCODING};
+use crate::topics::{WairTopic, FORMAT, RUN_METADATA, TOPIC_SCENE, TOPIC_TERRAIN, TOPIC_TF};
 
 /// Sim time in seconds → log time in nanoseconds (negative or non-finite times clamp to 0).
 pub fn ns_from_secs(t_s: f64) -> u64 {
@@ -96,34 +113,123 @@ impl RunEnd {
 }
 
 /// Options of a [`LogWriter`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub struct LogOptions {
     /// How the 3D scene is drawn.
     pub style: SceneStyle,
-    /// Compress chunks with zstd (single-threaded, so parallel sweeps do not oversubscribe the
-    /// CPU). Default true.
+    /// Compress chunks with zstd (on the calling thread). Default true.
     pub compress: bool,
+    /// Also serve every message live to Foxglove through this server, paced to its rate.
+    /// Default `None`: no port is opened and nothing waits.
+    pub live: Option<LiveServer>,
 }
 
 impl Default for LogOptions {
     fn default() -> Self {
-        Self { style: SceneStyle::default(), compress: true }
+        Self { style: SceneStyle::default(), compress: true, live: None }
     }
 }
 
-/// The MCAP log of one run. Owns the file, the schema and channel ids and a reused encoding buffer.
-/// See the [module docs](self) for what happens to the file on each ending.
+/// The first I/O error of the file under the MCAP writer (see the module docs).
+#[derive(Default)]
+struct Latch {
+    failed: AtomicBool,
+    first: Mutex<Option<io::Error>>,
+}
+
+impl Latch {
+    fn record(&self, e: &io::Error) {
+        if !self.failed.swap(true, Ordering::SeqCst) {
+            let copy = io::Error::new(e.kind(), e.to_string());
+            *self.first.lock().unwrap_or_else(|p| p.into_inner()) = Some(copy);
+        }
+    }
+
+    fn failed(&self) -> bool {
+        self.failed.load(Ordering::Relaxed)
+    }
+
+    /// The latched error, once; afterwards a generic one (the writer stays failed).
+    fn take(&self) -> io::Error {
+        self.first
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+            .unwrap_or_else(|| io::Error::other("an earlier write to the file failed"))
+    }
+}
+
+/// `BufWriter<File>` that records its first error in a [`Latch`] and refuses to write after it.
+struct LatchedFile {
+    file: BufWriter<File>,
+    latch: Arc<Latch>,
+}
+
+impl LatchedFile {
+    fn guard<T>(&mut self, f: impl FnOnce(&mut BufWriter<File>) -> io::Result<T>) -> io::Result<T> {
+        if self.latch.failed() {
+            return Err(io::Error::other("an earlier write to the file failed"));
+        }
+        f(&mut self.file).inspect_err(|e| self.latch.record(e))
+    }
+}
+
+impl Write for LatchedFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.guard(|f| f.write(buf))
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.guard(|f| f.flush())
+    }
+}
+
+impl Seek for LatchedFile {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        self.guard(|f| f.seek(pos))
+    }
+}
+
+/// A wair topic's channel: JSON bytes logged on a raw channel whose schema the SDK generated.
+struct JsonChannel {
+    type_id: TypeId,
+    topic: &'static str,
+    raw: Arc<RawChannel>,
+}
+
+/// The live side of a writer: the server and the pacer.
+struct Live {
+    server: LiveServer,
+    pacer: Pacer,
+    /// Latest sim time published (ns).
+    last_ns: Option<u64>,
+    /// Sim time of the last time broadcast (ns).
+    last_broadcast_ns: Option<u64>,
+}
+
+/// Sim time between two time broadcasts to live clients (ns): 10 ms.
+const TIME_BROADCAST_NS: u64 = 10_000_000;
+
+/// The MCAP log of one run. Owns its SDK context, the MCAP sink, the channels and a reused
+/// encoding buffer. See the [module docs](self) for what happens to the file on each ending.
 pub struct LogWriter {
-    mcap: Option<mcap::Writer<BufWriter<File>>>,
+    ctx: Arc<Context>,
+    mcap: Option<McapWriterHandle<LatchedFile>>,
+    latch: Arc<Latch>,
     path: PathBuf,
     partial: PathBuf,
-    channels: [u16; Topic::ALL.len()],
-    sequence: [u32; Topic::ALL.len()],
+    tf: Channel<FrameTransforms>,
+    scene: Channel<SceneUpdate>,
+    terrain: Arc<RawChannel>,
+    /// Slope angle of the last `/terrain` message (rad), `None` before the first scene frame.
+    terrain_slope: Option<f64>,
+    json: Vec<JsonChannel>,
+    counts: BTreeMap<&'static str, u64>,
     style: SceneStyle,
     config: Option<String>,
     buf: Vec<u8>,
     last_ns: u64,
+    live: Option<Live>,
 }
 
 impl std::fmt::Debug for LogWriter {
@@ -132,6 +238,7 @@ impl std::fmt::Debug for LogWriter {
             .field("path", &self.path)
             .field("partial", &self.partial)
             .field("open", &self.mcap.is_some())
+            .field("live", &self.live.as_ref().map(|l| l.server.url()))
             .finish()
     }
 }
@@ -141,6 +248,11 @@ pub fn partial_path(path: &Path) -> PathBuf {
     let mut s = path.as_os_str().to_owned();
     s.push(".partial");
     PathBuf::from(s)
+}
+
+/// A raw channel on `ctx` for messages of type `T` (protobuf for the SDK's types), named `schema`.
+fn raw_channel<T: Encode>(ctx: &Arc<Context>, topic: &str) -> Result<Arc<RawChannel>, FoxgloveError> {
+    ctx.channel_builder(topic).message_encoding(T::get_message_encoding()).schema(T::get_schema()).build_raw()
 }
 
 impl LogWriter {
@@ -161,36 +273,48 @@ impl LogWriter {
         let path = path.as_ref().to_path_buf();
         let create_err = |source| Error::Create { path: path.clone(), source };
         if path.is_dir() {
-            return Err(create_err(std::io::Error::other("it is a directory")));
+            return Err(create_err(io::Error::other("it is a directory")));
         }
         let partial = partial_path(&path);
         let file = File::create(&partial).map_err(create_err)?;
-        let opts = mcap::WriteOptions::new()
+        let latch = Arc::new(Latch::default());
+        let sink = LatchedFile { file: BufWriter::with_capacity(1 << 16, file), latch: latch.clone() };
+        let ctx = match &options.live {
+            Some(live) => live.context().clone(),
+            None => Context::new(),
+        };
+        let mcap_options = foxglove::McapWriteOptions::new()
             .profile("")
-            .library(concat!("wairlog ", env!("CARGO_PKG_VERSION")))
-            .compression(if options.compress { Some(mcap::Compression::Zstd) } else { None })
+            .compression(if options.compress { Some(foxglove::McapCompression::Zstd) } else { None })
             .compression_threads(0);
         let write_err = |source| Error::Write { path: partial.clone(), source };
-        let mut w = opts.create(BufWriter::with_capacity(1 << 16, file)).map_err(write_err)?;
-        let mut channels = [0u16; Topic::ALL.len()];
-        let no_meta = BTreeMap::new();
-        for t in Topic::ALL {
-            let schema = w
-                .add_schema(t.schema_name(), SCHEMA_ENCODING, t.schema_text().as_bytes())
-                .map_err(write_err)?;
-            channels[t.index()] =
-                w.add_channel(schema, t.name(), MESSAGE_ENCODING, &no_meta).map_err(write_err)?;
-        }
+        let mcap = ctx.mcap_writer_with_options(mcap_options).create(sink).map_err(write_err)?;
+        let tf = ctx.channel_builder(TOPIC_TF).build::<FrameTransforms>();
+        let scene = ctx.channel_builder(TOPIC_SCENE).build::<SceneUpdate>();
+        let terrain = raw_channel::<SceneUpdate>(&ctx, TOPIC_TERRAIN).map_err(write_err)?;
+        let live = options.live.map(|server| Live {
+            pacer: Pacer::new(server.rate()),
+            server,
+            last_ns: None,
+            last_broadcast_ns: None,
+        });
         Ok(Self {
-            mcap: Some(w),
+            ctx,
+            mcap: Some(mcap),
+            latch,
             path,
             partial,
-            channels,
-            sequence: [0; Topic::ALL.len()],
+            tf,
+            scene,
+            terrain,
+            terrain_slope: None,
+            json: Vec::new(),
+            counts: BTreeMap::new(),
             style: options.style,
             config: None,
             buf: Vec::with_capacity(1 << 14),
             last_ns: 0,
+            live,
         })
     }
 
@@ -210,104 +334,161 @@ impl LogWriter {
         self.config = Some(json.into());
     }
 
-    /// Number of messages written on `topic` so far.
-    pub fn message_count(&self, topic: Topic) -> u32 {
-        self.sequence[topic.index()]
+    /// Number of messages written on `topic` (e.g. `/grf`, `/scene`) so far.
+    pub fn message_count(&self, topic: &str) -> u64 {
+        self.counts.get(topic).copied().unwrap_or(0)
     }
 
-    fn write_json<T: Serialize + ?Sized>(&mut self, topic: Topic, t_ns: u64, msg: &T) -> Result<(), Error> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|source| Error::Encode {
-            path: self.partial.clone(),
-            topic: topic.name(),
-            source,
-        })?;
-        let i = topic.index();
-        let header = MessageHeader {
-            channel_id: self.channels[i],
-            sequence: self.sequence[i],
-            log_time: t_ns,
-            publish_time: t_ns,
+    /// Total number of messages written so far.
+    pub fn total_messages(&self) -> u64 {
+        self.counts.values().sum()
+    }
+
+    /// Live only: waits until sim time `t_ns` is due in wall time and broadcasts it.
+    fn advance(&mut self, t_ns: u64) {
+        let Some(live) = self.live.as_mut() else {
+            return;
         };
-        let Some(w) = self.mcap.as_mut() else {
-            // Unreachable through the public API: `finish` consumes the writer.
-            return Ok(());
-        };
-        w.write_to_known_channel(&header, &self.buf)
-            .map_err(|source| Error::Write { path: self.partial.clone(), source })?;
-        self.sequence[i] = self.sequence[i].wrapping_add(1);
+        if live.last_ns.is_some_and(|last| t_ns <= last) {
+            return;
+        }
+        let wait = live.pacer.wait(t_ns, Instant::now());
+        if !wait.is_zero() {
+            std::thread::sleep(wait);
+        }
+        live.last_ns = Some(t_ns);
+        live.server.set_time(t_ns);
+        if live.last_broadcast_ns.is_none_or(|b| t_ns >= b + TIME_BROADCAST_NS) {
+            live.server.broadcast_time(t_ns);
+            live.last_broadcast_ns = Some(t_ns);
+        }
+    }
+
+    /// After logging on `topic` at `t_ns`: counts it and returns a latched write error, if any.
+    fn logged(&mut self, topic: &'static str, t_ns: u64) -> Result<(), Error> {
+        *self.counts.entry(topic).or_insert(0) += 1;
         self.last_ns = self.last_ns.max(t_ns);
+        if self.latch.failed() {
+            return Err(Error::Write { path: self.partial.clone(), source: self.latch.take().into() });
+        }
         Ok(())
     }
 
-    /// Writes `/tf` and `/scene` for one frame at sim time `t_ns`.
+    fn json_channel<T: WairTopic>(&mut self) -> Result<usize, Error> {
+        let id = TypeId::of::<T>();
+        if let Some(i) = self.json.iter().position(|c| c.type_id == id) {
+            return Ok(i);
+        }
+        let raw = self
+            .ctx
+            .channel_builder(T::TOPIC)
+            .message_encoding("json")
+            .schema(T::schema())
+            .build_raw()
+            .map_err(|source| Error::Write { path: self.partial.clone(), source })?;
+        self.json.push(JsonChannel { type_id: id, topic: T::TOPIC, raw });
+        Ok(self.json.len() - 1)
+    }
+
+    /// Writes one message of a wair topic at sim time `t_ns` (JSON on channel `T::TOPIC`, created
+    /// on first use).
+    ///
+    /// # Errors
+    /// [`Error::Write`] if writing the file failed (now or since the last call);
+    /// [`Error::Encode`] if the message cannot be encoded.
+    pub fn write<T: WairTopic>(&mut self, t_ns: u64, msg: &T) -> Result<(), Error> {
+        self.advance(t_ns);
+        let i = self.json_channel::<T>()?;
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg).map_err(|source| Error::Encode {
+            path: self.partial.clone(),
+            topic: T::TOPIC,
+            source,
+        })?;
+        self.json[i].raw.log_with_meta(&self.buf, PartialMetadata::with_log_time(t_ns));
+        let topic = self.json[i].topic;
+        self.logged(topic, t_ns)
+    }
+
+    /// Writes `/tf` and `/scene` for one frame at sim time `t_ns`, and `/terrain` with the first
+    /// frame (again whenever the slope angle changes).
     ///
     /// # Errors
     /// [`Error::Write`] on I/O failure.
     pub fn write_scene(&mut self, t_ns: u64, frame: &SceneFrame) -> Result<(), Error> {
-        let tf = frame_transforms(t_ns, frame);
-        self.write_json(Topic::Tf, t_ns, &tf)?;
-        let scene = scene_update(t_ns, frame, &self.style);
-        self.write_json(Topic::Scene, t_ns, &scene)
+        self.advance(t_ns);
+        if self.terrain_slope != Some(frame.slope_rad) {
+            let msg = prost::Message::encode_to_vec(&terrain_update(t_ns, frame.slope_rad, &self.style));
+            self.terrain.log_with_meta(&msg, PartialMetadata::with_log_time(t_ns));
+            if let Some(live) = &self.live {
+                live.server.latch(&self.terrain, msg);
+            }
+            self.terrain_slope = Some(frame.slope_rad);
+            self.logged(TOPIC_TERRAIN, t_ns)?;
+        }
+        self.tf.log_with_time(&frame_transforms(t_ns, frame), t_ns);
+        self.logged(TOPIC_TF, t_ns)?;
+        self.scene.log_with_time(&scene_update(t_ns, frame, &self.style), t_ns);
+        self.logged(TOPIC_SCENE, t_ns)
     }
 
-    /// Writes a `/grf` sample.
+    /// Writes a `/grf` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_grf(&mut self, t_ns: u64, s: &GrfSample) -> Result<(), Error> {
-        self.write_json(Topic::Grf, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    /// Writes a `/cone_use` sample.
+    /// Writes a `/cone_use` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_cone_use(&mut self, t_ns: u64, s: &ConeSample) -> Result<(), Error> {
-        self.write_json(Topic::ConeUse, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    /// Writes a `/thrust` sample.
+    /// Writes a `/thrust` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_thrust(&mut self, t_ns: u64, s: &ThrustSample) -> Result<(), Error> {
-        self.write_json(Topic::Thrust, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    /// Writes a `/joints` sample.
+    /// Writes a `/joints` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_joints(&mut self, t_ns: u64, s: &JointSample) -> Result<(), Error> {
-        self.write_json(Topic::Joints, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    /// Writes a `/body` sample.
+    /// Writes a `/body` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_body(&mut self, t_ns: u64, s: &BodySample) -> Result<(), Error> {
-        self.write_json(Topic::Body, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    /// Writes an `/mpc` sample.
+    /// Writes an `/mpc` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_mpc(&mut self, t_ns: u64, s: &MpcSample) -> Result<(), Error> {
-        self.write_json(Topic::Mpc, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    /// Writes a `/plan` sample.
+    /// Writes a `/plan` sample ([`LogWriter::write`]).
     ///
     /// # Errors
-    /// [`Error::Write`] on I/O failure.
+    /// As [`LogWriter::write`].
     pub fn write_plan(&mut self, t_ns: u64, s: &PlanSample) -> Result<(), Error> {
-        self.write_json(Topic::Plan, t_ns, s)
+        self.write(t_ns, s)
     }
 
-    fn run_metadata(&self, end: &RunEnd) -> Metadata {
+    fn run_metadata(&self, end: &RunEnd) -> BTreeMap<String, String> {
         let mut m = BTreeMap::new();
         m.insert("format".to_owned(), FORMAT.to_owned());
         m.insert("status".to_owned(), end.status().to_owned());
@@ -315,21 +496,27 @@ impl LogWriter {
         m.insert("complete".to_owned(), (!matches!(end, RunEnd::Aborted)).to_string());
         m.insert("end_time_ns".to_owned(), self.last_ns.to_string());
         m.insert("config".to_owned(), self.config.clone().unwrap_or_default());
-        Metadata { name: RUN_METADATA.to_owned(), metadata: m }
+        m
     }
 
     /// Writes `wair.run`, the summary and the footer into the partial file and syncs it; leaves
     /// the writer closed.
     fn close(&mut self, end: &RunEnd) -> Result<(), Error> {
         let meta = self.run_metadata(end);
-        let Some(mut w) = self.mcap.take() else {
+        let Some(mcap) = self.mcap.take() else {
             return Ok(());
         };
         let write_err = |source| Error::Write { path: self.partial.clone(), source };
-        w.write_metadata(&meta).map_err(write_err)?;
-        w.finish().map_err(write_err)?;
-        let file = w.into_inner().into_inner().map_err(|e| write_err(mcap::McapError::Io(e.into_error())))?;
-        file.sync_all().map_err(|e| write_err(mcap::McapError::Io(e)))?;
+        let meta_result = mcap.write_metadata(RUN_METADATA, meta);
+        // Close even if the metadata failed, so the sink leaves the context; report the first error.
+        let closed = mcap.close();
+        if self.latch.failed() {
+            return Err(write_err(self.latch.take().into()));
+        }
+        meta_result.map_err(write_err)?;
+        let file = closed.map_err(write_err)?;
+        let file = file.file.into_inner().map_err(|e| write_err(e.into_error().into()))?;
+        file.sync_all().map_err(|e| write_err(e.into()))?;
         Ok(())
     }
 

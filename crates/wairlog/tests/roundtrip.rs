@@ -1,16 +1,19 @@
 //! The log read back through an independent path: the `mcap` crate's own reader
-//! (`Summary::read`, `MessageStream`, `LinearReader`) and `serde_json::Value` — not wairlog's
-//! structs — checks schemas, channels, message counts and one decoded message per topic. Then the
-//! file policy (partial name, drop, end status) and wairlog's reader errors.
+//! (`Summary::read`, `MessageStream`, `LinearReader`), `serde_json::Value` checked against the
+//! jsonschema stored in the file for the wair topics, and `prost` with the SDK's message types for
+//! the protobuf scene — not wairlog's reader. Then the file policy (partial name, drop, end
+//! status), determinism, write errors, and wairlog's reader errors (foreign, damaged, old format).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use foxglove::messages::{FrameTransforms, SceneUpdate};
 use mcap::records::Record;
+use prost::Message as _;
 use serde_json::Value;
 use wairlog::{
-    ns_from_secs, BodySample, ConeSample, GrfSample, JointSample, LinkShape, LinkVisual, LogWriter,
-    MpcSample, PlanSample, Pose, RunEnd, SceneFrame, ThrustSample,
+    ns_from_secs, BodySample, ConeSample, EstimateSample, GrfSample, JointSample, LinkShape, LinkVisual,
+    LogWriter, MpcSample, PlanSample, Pose, RunEnd, SceneFrame, ThrustSample,
 };
 
 const SLOPE_DEG: f64 = 45.0;
@@ -57,9 +60,9 @@ fn frame(t: f64) -> SceneFrame {
     }
 }
 
-/// Writes every topic; returns the expected per-topic counts.
-fn write_all(w: &mut LogWriter) -> BTreeMap<&'static str, u64> {
-    for k in 0..STEPS {
+/// Writes every topic for `steps` ms; returns the expected per-topic counts.
+fn write_steps(w: &mut LogWriter, steps: u64) -> BTreeMap<&'static str, u64> {
+    for k in 0..steps {
         let t = k as f64 * 1e-3;
         let ns = ns_from_secs(t);
         let c = k % 250 < 125;
@@ -95,23 +98,29 @@ fn write_all(w: &mut LogWriter) -> BTreeMap<&'static str, u64> {
                 &PlanSample {
                     t0: t,
                     dt: vec![0.0, 0.05],
-                    points: vec![[0.0, 0.0, 0.2585], [0.0075, 0.0, 0.2585]],
+                    points: vec![[0.0, 0.0, 0.2585].into(), [0.0075, 0.0, 0.2585].into()],
+                    thrust: vec![[-30.0, 0.0, 10.0].into(); 2],
                 },
             )
             .unwrap();
         }
     }
     BTreeMap::from([
-        ("/grf", STEPS),
-        ("/cone_use", STEPS),
-        ("/thrust", STEPS),
-        ("/joints", STEPS),
-        ("/body", STEPS),
-        ("/tf", STEPS / 10),
-        ("/scene", STEPS / 10),
-        ("/mpc", STEPS / 20),
-        ("/plan", STEPS / 20),
+        ("/grf", steps),
+        ("/cone_use", steps),
+        ("/thrust", steps),
+        ("/joints", steps),
+        ("/body", steps),
+        ("/tf", steps.div_ceil(10)),
+        ("/scene", steps.div_ceil(10)),
+        ("/terrain", 1),
+        ("/mpc", steps.div_ceil(20)),
+        ("/plan", steps.div_ceil(20)),
     ])
+}
+
+fn write_all(w: &mut LogWriter) -> BTreeMap<&'static str, u64> {
+    write_steps(w, STEPS)
 }
 
 fn write_log(dir: &Path, end: RunEnd) -> (PathBuf, BTreeMap<&'static str, u64>) {
@@ -198,81 +207,83 @@ fn log_reads_back_through_the_mcap_crate() {
             (c.topic.clone(), (c.message_encoding.clone(), s.name.clone(), s.encoding.clone()))
         })
         .collect();
-    let want_schema = [
-        ("/tf", "foxglove.FrameTransforms"),
-        ("/scene", "foxglove.SceneUpdate"),
-        ("/grf", "wair.Grf"),
-        ("/cone_use", "wair.ConeUse"),
-        ("/thrust", "wair.Thrust"),
-        ("/joints", "wair.Joints"),
-        ("/body", "wair.Body"),
-        ("/mpc", "wair.Mpc"),
-        ("/plan", "wair.Plan"),
+    let want = [
+        ("/tf", "protobuf", "foxglove.FrameTransforms", "protobuf"),
+        ("/scene", "protobuf", "foxglove.SceneUpdate", "protobuf"),
+        ("/terrain", "protobuf", "foxglove.SceneUpdate", "protobuf"),
+        ("/grf", "json", "wair.Grf", "jsonschema"),
+        ("/cone_use", "json", "wair.ConeUse", "jsonschema"),
+        ("/thrust", "json", "wair.Thrust", "jsonschema"),
+        ("/joints", "json", "wair.Joints", "jsonschema"),
+        ("/body", "json", "wair.Body", "jsonschema"),
+        ("/mpc", "json", "wair.Mpc", "jsonschema"),
+        ("/plan", "json", "wair.Plan", "jsonschema"),
     ];
-    assert_eq!(topics.len(), want_schema.len());
-    for (topic, schema) in want_schema {
-        let (menc, sname, senc) = &topics[topic];
-        assert_eq!((menc.as_str(), sname.as_str(), senc.as_str()), ("json", schema, "jsonschema"));
-    }
-    for s in summary.schemas.values() {
-        let v: Value = serde_json::from_slice(&s.data).unwrap();
-        assert_eq!(v["title"], Value::from(s.name.clone()), "schema text titled by its name");
+    assert_eq!(topics.len(), want.len(), "{topics:?}");
+    for (topic, menc, schema, senc) in want {
+        let (m, n, e) = &topics[topic];
+        assert_eq!((m.as_str(), n.as_str(), e.as_str()), (menc, schema, senc), "{topic}");
     }
     let stats = summary.stats.as_ref().expect("statistics");
     let total: u64 = expected.values().sum();
     assert_eq!(stats.message_count, total);
-    assert_eq!(stats.channel_count, 9);
+    assert_eq!(stats.channel_count, 10);
     assert_eq!(stats.metadata_count, 1);
     for (id, n) in &stats.channel_message_counts {
-        assert_eq!(
-            *n,
-            expected[summary.channels[id].topic.as_str()],
-            "stats of {}",
-            summary.channels[id].topic
-        );
+        let topic = summary.channels[id].topic.as_str();
+        assert_eq!(*n, expected[topic], "stats of {topic}");
     }
     assert_eq!(stats.message_end_time, ns_from_secs((STEPS - 1) as f64 * 1e-3));
 
-    // Stream: count messages and decode the first of each topic as untyped JSON.
+    // Stream: count messages; the first of each topic as untyped JSON or as SDK protobuf.
     let mut counted: BTreeMap<String, u64> = BTreeMap::new();
-    let mut first: BTreeMap<String, (u64, Value)> = BTreeMap::new();
+    let mut first: BTreeMap<String, (u64, Vec<u8>)> = BTreeMap::new();
     for m in mcap::MessageStream::new(&buf).unwrap() {
         let m = m.unwrap();
         *counted.entry(m.channel.topic.clone()).or_default() += 1;
-        let v: Value = serde_json::from_slice(&m.data).unwrap();
-        first.entry(m.channel.topic.clone()).or_insert((m.log_time, v));
+        assert_eq!(m.publish_time, m.log_time, "publish time = log time = sim time");
+        if m.channel.message_encoding == "json" {
+            // Every JSON message conforms to the schema registered for its channel.
+            let schema: Value = serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            check(&schema, &v, &m.channel.topic).unwrap();
+        }
+        first.entry(m.channel.topic.clone()).or_insert((m.log_time, m.data.to_vec()));
     }
     for (topic, n) in &expected {
         assert_eq!(counted[*topic], *n, "{topic}");
     }
-    // Each topic's first message conforms to the schema registered for its channel.
-    for c in summary.channels.values() {
-        let schema: Value = serde_json::from_slice(&c.schema.as_ref().unwrap().data).unwrap();
-        check(&schema, &first[&c.topic].1, &c.topic).unwrap();
-    }
-    let v = |t: &str| &first[t].1;
-    // /tf: world → slope is a rotation about y by −θ.
-    let tf = &v("/tf")["transforms"];
-    assert_eq!(tf[0]["parent_frame_id"], "world");
-    assert_eq!(tf[0]["child_frame_id"], "slope");
-    let qy = tf[0]["rotation"]["y"].as_f64().unwrap();
+    let v = |t: &str| -> Value { serde_json::from_slice(&first[t].1).unwrap() };
+    // /tf: world → slope is a rotation about y by −θ; slope → body.
+    let tf = FrameTransforms::decode(&first["/tf"].1[..]).unwrap();
+    assert_eq!(tf.transforms.len(), 2);
+    assert_eq!(
+        (tf.transforms[0].parent_frame_id.as_str(), tf.transforms[0].child_frame_id.as_str()),
+        ("world", "slope")
+    );
+    let qy = tf.transforms[0].rotation.unwrap().y;
     assert!((qy - (-SLOPE_DEG.to_radians() / 2.0).sin()).abs() < 1e-12);
-    assert_eq!(tf[1]["child_frame_id"], "body");
-    assert_eq!(tf.as_array().unwrap().len(), 2 + 5);
-    assert_eq!(tf[0]["timestamp"], serde_json::json!({"sec": 0, "nsec": 0}));
+    assert_eq!(tf.transforms[1].child_frame_id, "body");
+    assert_eq!(first["/tf"].0, 0);
+    // /terrain: the slope, frame-locked, with its angle.
+    let terrain = SceneUpdate::decode(&first["/terrain"].1[..]).unwrap();
+    let slope = &terrain.entities[0];
+    assert_eq!((slope.id.as_str(), slope.frame_id.as_str(), slope.frame_locked), ("slope", "slope", true));
+    assert_eq!(slope.cubes.len(), 1);
+    assert_eq!(slope.metadata[0].key, "slope_deg");
+    assert!((slope.metadata[0].value.parse::<f64>().unwrap() - SLOPE_DEG).abs() < 1e-9);
     // /scene: entities with the expected primitives.
-    let ents = v("/scene")["entities"].as_array().unwrap();
-    let ent = |id: &str| ents.iter().find(|e| e["id"] == id).unwrap_or_else(|| panic!("entity {id}"));
-    assert_eq!(ent("slope")["frame_id"], "slope");
-    assert_eq!(ent("slope")["cubes"].as_array().unwrap().len(), 1);
-    assert_eq!(ent("grf")["arrows"].as_array().unwrap().len(), 2, "two stance feet");
-    let shaft = ent("grf")["arrows"][0]["shaft_length"].as_f64().unwrap();
-    let head = ent("grf")["arrows"][0]["head_length"].as_f64().unwrap();
-    assert!((shaft + head - 0.01 * (25.0f64 + 400.0).sqrt()).abs() < 1e-9, "0.01 m/N");
-    assert_eq!(ent("thrust")["arrows"].as_array().unwrap().len(), 1);
-    assert_eq!(ent("feet")["spheres"].as_array().unwrap().len(), 4);
-    assert_eq!(ent("link/FR_thigh")["cylinders"].as_array().unwrap().len(), 1);
-    assert_eq!(ent("plan")["lines"][0]["points"].as_array().unwrap().len(), 10);
+    let scene = SceneUpdate::decode(&first["/scene"].1[..]).unwrap();
+    let ent = |id: &str| scene.entities.iter().find(|e| e.id == id).unwrap_or_else(|| panic!("entity {id}"));
+    assert!(scene.entities.iter().all(|e| e.id != "slope"), "the slope is on /terrain only");
+    assert_eq!(ent("grf").arrows.len(), 2, "two stance feet");
+    let a = &ent("grf").arrows[0];
+    assert!((a.shaft_length + a.head_length - 0.01 * (25.0f64 + 400.0).sqrt()).abs() < 1e-9, "0.01 m/N");
+    assert_eq!(ent("thrust").arrows.len(), 1);
+    assert_eq!(ent("feet").spheres.len(), 4);
+    assert_eq!(ent("link/FR_thigh").cylinders.len(), 1);
+    assert_eq!(ent("plan").lines[0].points.len(), 10);
+    assert_eq!(ent("feet").timestamp.unwrap().sec(), 0);
     // Series.
     assert_eq!(v("/grf")["feet"][0]["normal"], 30.0);
     assert_eq!(v("/grf")["feet"][3]["leg"], "HL");
@@ -285,13 +296,13 @@ fn log_reads_back_through_the_mcap_crate() {
     assert_eq!(v("/body")["speed_along_slope"], 0.15);
     assert_eq!(v("/mpc")["status"], "Converged");
     assert_eq!(v("/mpc")["scp_iterations"], 4);
-    assert_eq!(v("/plan")["points"][1][0], 0.0075);
+    assert_eq!(v("/plan")["points"][1]["x"], 0.0075);
 
     // wair.run
     let run = run_record(&buf);
     assert_eq!(run["status"], "completed");
     assert_eq!(run["complete"], "true");
-    assert_eq!(run["format"], "wair-log/1");
+    assert_eq!(run["format"], "wair-log/2");
     let cfg: Value = serde_json::from_str(&run["config"]).unwrap();
     assert_eq!(cfg["seed"], 7);
 
@@ -301,8 +312,10 @@ fn log_reads_back_through_the_mcap_crate() {
     assert_eq!(log.joints.as_ref().unwrap().samples[5].angle[0], 0.5);
     assert_eq!(log.joint_names.len(), 12);
     assert_eq!(log.mpc.as_ref().unwrap().len() as u64, STEPS / 20);
+    assert_eq!(log.plan.as_ref().unwrap().samples[0].points[1].x, 0.0075);
     assert_eq!(log.run.as_ref().unwrap().end, Some(RunEnd::Completed));
     assert!(!log.truncated);
+    assert!((log.slope_rad.unwrap() - SLOPE_DEG.to_radians()).abs() < 1e-12);
     let scene = log.scene.as_ref().unwrap();
     let snap = &scene.samples[0];
     assert_eq!(snap.links.len(), 5);
@@ -311,6 +324,122 @@ fn log_reads_back_through_the_mcap_crate() {
     assert!((f[0] + 5.0).abs() < 1e-9 && (f[2] - 20.0).abs() < 1e-9, "{f:?}");
     let th = snap.thrust.unwrap().force;
     assert!((th[0] + 20.0).abs() < 1e-9 && (th[2] - 5.0).abs() < 1e-9);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn two_runs_that_log_the_same_messages_give_identical_bytes() {
+    let dir = tmpdir("determinism");
+    let write = |name: &str| {
+        let path = dir.join(name);
+        let mut w = LogWriter::create(&path).unwrap();
+        w.set_config(r#"{"slope_deg":45.0}"#);
+        // 3 s: several 1 MiB chunks, so chunking and zstd are exercised.
+        write_steps(&mut w, 3000);
+        w.finish(RunEnd::Completed).unwrap();
+        std::fs::read(&path).unwrap()
+    };
+    let (a, b) = (write("a.mcap"), write("b.mcap"));
+    let chunks = mcap::Summary::read(&a).unwrap().unwrap().stats.unwrap().chunk_count;
+    assert!(chunks >= 2, "only {chunks} chunk(s): the test must cover several");
+    assert_eq!(a.len(), b.len());
+    assert!(a == b, "first difference at byte {:?}", a.iter().zip(&b).position(|(x, y)| x != y));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_topic_added_later_reads_back_generically() {
+    let dir = tmpdir("estimate");
+    let path = dir.join("run.mcap");
+    let mut w = LogWriter::create(&path).unwrap();
+    for k in 0..5 {
+        let t = 0.02 * k as f64;
+        let s = EstimateSample {
+            t,
+            height_est: 0.25 + 0.001 * k as f64,
+            slope_true_deg: 45.0,
+            ..Default::default()
+        };
+        w.write(ns_from_secs(t), &s).unwrap();
+    }
+    assert_eq!(w.message_count("/estimate"), 5);
+    w.finish(RunEnd::Completed).unwrap();
+    let series = wairlog::read_topic::<EstimateSample>(&path).unwrap().expect("/estimate present");
+    assert_eq!(series.len(), 5);
+    assert_eq!(series.samples[3].height_est, 0.253);
+    assert_eq!(wairlog::read(&path).unwrap().estimate.unwrap().samples[4].slope_true_deg, 45.0);
+    assert!(wairlog::read_topic::<GrfSample>(&path).unwrap().is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failing_disk_surfaces_as_a_write_error_naming_the_file() {
+    // `<path>.partial` is a symlink to /dev/full: every write of the file fails with ENOSPC. The
+    // SDK only logs a warning when its sink fails; wairlog must return the error.
+    let dir = tmpdir("full");
+    let path = dir.join("run.mcap");
+    std::os::unix::fs::symlink("/dev/full", wairlog::writer::partial_path(&path)).unwrap();
+    let mut w = LogWriter::create(&path).unwrap();
+    let mut err = None;
+    'run: for k in 0..20_000u64 {
+        let ns = k * 1_000_000;
+        for r in [
+            w.write(ns, &ThrustSample::new([-30.0, 0.0, 10.0], 62.0)),
+            w.write(ns, &JointSample::new([0.1 * k as f64; 12], [0.5; 12], [1.5; 12])),
+        ] {
+            if let Err(e) = r {
+                err = Some((k, e));
+                break 'run;
+            }
+        }
+    }
+    let (k, e) = err.expect("20 s of messages into /dev/full gave no error");
+    assert!(matches!(e, wairlog::Error::Write { .. }), "{e}");
+    assert!(e.to_string().contains("run.mcap.partial"), "{e}");
+    eprintln!("write error surfaced at step {k}: {e}");
+    assert!(k < 20_000, "error surfaced at step {k}");
+    // Once failed, the writer stays failed, and finish says so too.
+    assert!(w.write(0, &ThrustSample::default()).is_err());
+    let e = w.finish(RunEnd::Completed).unwrap_err();
+    assert!(matches!(e, wairlog::Error::Write { .. }), "{e}");
+    assert!(!path.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A log as wairlog wrote it before the SDK (`wair-log/1`): JSON scene with a jsonschema.
+fn old_format_log(path: &Path, with_run_record: bool) {
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
+    let s = w.add_schema("foxglove.SceneUpdate", "jsonschema", br#"{"type":"object"}"#).unwrap();
+    let c = w.add_channel(s, "/scene", "json", &BTreeMap::new()).unwrap();
+    let g = w.add_schema("wair.Grf", "jsonschema", br#"{"type":"object"}"#).unwrap();
+    let cg = w.add_channel(g, "/grf", "json", &BTreeMap::new()).unwrap();
+    let h =
+        |channel_id| mcap::records::MessageHeader { channel_id, sequence: 0, log_time: 1, publish_time: 1 };
+    w.write_to_known_channel(&h(cg), br#"{"feet":[]}"#).unwrap();
+    w.write_to_known_channel(&h(c), br#"{"deletions":[],"entities":[]}"#).unwrap();
+    if with_run_record {
+        let meta = BTreeMap::from([
+            ("format".to_owned(), "wair-log/1".to_owned()),
+            ("status".to_owned(), "completed".to_owned()),
+        ]);
+        w.write_metadata(&mcap::records::Metadata { name: "wair.run".into(), metadata: meta }).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn an_old_format_log_is_a_clear_error_naming_the_file() {
+    let dir = tmpdir("old");
+    for with_run in [true, false] {
+        let path = dir.join(format!("old-{with_run}.mcap"));
+        old_format_log(&path, with_run);
+        let e = wairlog::read(&path).unwrap_err();
+        assert!(matches!(e, wairlog::Error::OldFormat { .. }), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains(path.to_str().unwrap()) && msg.contains("wair-log/1"), "{msg}");
+        assert!(msg.contains("wair-log/2"), "{msg}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -355,7 +484,7 @@ fn drop_without_finish_leaves_a_complete_partial_file() {
 }
 
 fn write_all_total() -> u64 {
-    5 * STEPS + 2 * (STEPS / 10) + 2 * (STEPS / 20)
+    5 * STEPS + 2 * (STEPS / 10) + 1 + 2 * (STEPS / 20)
 }
 
 #[test]
