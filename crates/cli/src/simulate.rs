@@ -112,6 +112,16 @@ pub struct SimulateArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Serve the run live to Foxglove while it goes (WebSocket; in Foxglove: Open connection →
+    /// Foxglove WebSocket), paced to `--live-rate`. Needs the log (not with `--no-log`).
+    #[arg(long)]
+    live: bool,
+    /// Live view address, host:port (port 0 picks a free port; the URL is printed).
+    #[arg(long, default_value = "127.0.0.1:8765", requires = "live")]
+    live_addr: String,
+    /// Live pacing: sim seconds per wall second (1 = real time, 0 = as fast as it runs).
+    #[arg(long, default_value_t = 1.0, requires = "live")]
+    live_rate: f64,
 }
 
 fn interrupt_flag() -> Arc<AtomicBool> {
@@ -145,6 +155,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         s.output.summary = a.summary.clone();
     }
     s.validate().map_err(config_error)?;
+    let live = if a.live { Some(start_live(&a, &s)?) } else { None };
     let flag = interrupt_flag();
     let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new((s.duration_s * 10.0) as u64) };
     bar.set_style(
@@ -155,9 +166,13 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         bar.set_position((t * 10.0) as u64);
         bar.set_message(format!("{t:.1} s, climbed {climbed:.2} m"));
     };
-    let hooks = RunHooks { progress: Some(&progress), interrupt: Some(&flag) };
-    let out = wair::run(&s, &hooks).map_err(config_error)?;
+    let hooks = RunHooks { progress: Some(&progress), interrupt: Some(&flag), live: live.as_ref() };
+    let out = wair::run(&s, &hooks).map_err(config_error);
     bar.finish_and_clear();
+    if let Some(l) = &live {
+        l.stop();
+    }
+    let out = out?;
     println!(
         "WAIR closed loop — {}° slope, {}, thrust {}{}",
         s.slope_deg,
@@ -178,6 +193,25 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         return Err(anyhow::anyhow!("interrupted"));
     }
     Ok(())
+}
+
+/// `--live`: starts the WebSocket server and says where it is (stderr; stdout is the table).
+fn start_live(a: &SimulateArgs, s: &Scenario) -> Result<wairlog::LiveServer> {
+    if s.output.no_log {
+        return Err(InputError("--live serves the log as it is written: drop --no-log".into()).into());
+    }
+    if !(a.live_rate.is_finite() && a.live_rate >= 0.0) {
+        let msg = format!("--live-rate {}: expected a finite rate ≥ 0 (0 = as fast as it runs)", a.live_rate);
+        return Err(InputError(msg).into());
+    }
+    let opts = wairlog::LiveOptions { addr: a.live_addr.clone(), rate: a.live_rate };
+    let live = wairlog::LiveServer::start(&opts).map_err(|e| match e {
+        wairlog::Error::LiveOptions { .. } => anyhow::Error::from(InputError(format!("--live-addr: {e}"))),
+        other => other.into(),
+    })?;
+    let pace = if a.live_rate > 0.0 { format!("{}x real time", a.live_rate) } else { "unpaced".into() };
+    eprintln!("live view: {} ({pace}); in Foxglove: Open connection -> Foxglove WebSocket", live.url());
+    Ok(live)
 }
 
 /// Arguments of `wair-cli sweep`.
@@ -244,7 +278,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         scenarios
             .par_iter()
             .map(|s| {
-                let hooks = RunHooks { progress: None, interrupt: Some(&flag) };
+                let hooks = RunHooks { progress: None, interrupt: Some(&flag), live: None };
                 let r = wair::run(s, &hooks).map(|o| o.summary).map_err(|e| e.to_string());
                 bar.inc(1);
                 (s.slope_deg, r)

@@ -23,6 +23,8 @@ pub struct RunHooks<'a> {
     pub progress: Option<&'a (dyn Fn(f64, f64) + Sync)>,
     /// When set, the run stops at the next step and the log is finished as interrupted.
     pub interrupt: Option<&'a AtomicBool>,
+    /// Live view (issue 14): the log also goes to this Foxglove WebSocket server, paced to its rate.
+    pub live: Option<&'a wairlog::LiveServer>,
 }
 
 /// What a run produced.
@@ -78,7 +80,11 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
     // Fail early on an unwritable summary path, before any simulation time is spent.
     check_writable(&summary_path)?;
     let writer = match scenario.mcap_path() {
-        Some(p) => Some(LogWriter::create(&p)?),
+        // Live view (issue 14): the writer logs into the server's context and paces itself.
+        Some(p) => Some(LogWriter::create_with(
+            &p,
+            wairlog::LogOptions { live: hooks.live.cloned(), ..Default::default() },
+        )?),
         None => None,
     };
     let plant = Plant::new(scenario.plant_config())?;
