@@ -64,9 +64,9 @@
 //! # Ok(()) }
 //! ```
 //!
-//! Cost (example `log_throughput`, this 2-core machine, README "Logs"): the closed loop's rates
-//! (1 kHz series on five topics, 100 Hz scene, 50 Hz MPC and plan) take ≈ 14 ms of wall time per
-//! simulated second, zstd on.
+//! Cost (example `log_throughput`, this 2-core machine, README "Logs and Foxglove"): the closed
+//! loop's rates (1 kHz series on five topics, 100 Hz scene, 50 Hz MPC and plan) take ≈ 10 ms of
+//! wall time per simulated second (median of 8 runs), zstd on.
 
 pub mod error;
 pub mod geometry;
