@@ -217,11 +217,7 @@ impl Summary {
             lean: sc.lean,
             reference_height_m: sc.mpc.problem.reference.height,
             gait: sc.gait.name().into(),
-            mpc_formulation: match sc.mpc.problem.formulation {
-                colloc::Formulation::Torso => "torso",
-                colloc::Formulation::Full => "full",
-            }
-            .into(),
+            mpc_formulation: sc.mpc.problem.formulation.as_str().into(),
             reached_distance: matches!(r.end, End::Completed),
             end: match r.end {
                 End::Completed => "completed",
