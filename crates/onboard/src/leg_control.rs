@@ -97,7 +97,10 @@ impl PlanReference {
 pub struct LegControllerConfig {
     /// Stance joint stiffness per joint (frontal, sagittal, knee) (N·m/rad). Default (20, 20, 20).
     pub kp_stance: [f64; 3],
-    /// Stance joint damping (N·m·s/rad). Default (0.3, 0.3, 0.3).
+    /// Stance joint damping (N·m·s/rad). Default (0.15, 0.15, 0.15). Measured with the estimator's
+    /// encoder rates (README, three seeds per slope): 0.3 slips 8–21 mm per stance at 90–120°;
+    /// 0.05 and 0.1 fall at 135° in two seeds of three; 0.15 climbs 0–135° in every seed, slip
+    /// ≤ 4.9 mm.
     pub kd_stance: [f64; 3],
     /// Swing Cartesian foot stiffness, body frame (N/m). Default 600.
     pub kp_swing: f64,
@@ -115,7 +118,7 @@ impl Default for LegControllerConfig {
     fn default() -> Self {
         Self {
             kp_stance: [20.0; 3],
-            kd_stance: [0.3; 3],
+            kd_stance: [0.15; 3],
             kp_swing: 600.0,
             kd_swing: 8.0,
             kp_swing_joint: [1.0; 3],

@@ -51,6 +51,8 @@ pub struct StepErrors {
     pub roll_pitch: [f64; 2],
     /// Estimated ground-plane slope angle(n̂, e_z) (rad).
     pub slope_est: f64,
+    /// True slope (rad).
+    pub slope_true: f64,
     /// `|θ̂ − θ|` (rad).
     pub slope: f64,
     /// `‖p̂ − p‖` in O (m).
@@ -107,6 +109,7 @@ impl EstimateErrors {
             roll_pitch_true: roll_pitch(&r_ob_true),
             roll_pitch: roll_pitch(&e.rotation_o),
             slope_est,
+            slope_true: self.slope,
             slope: (slope_est - self.slope).abs(),
             position: (e.position_o - p_true).norm(),
         };

@@ -204,23 +204,13 @@ fn simulate(
         plant.step(&input)?;
         steps += 1;
         let meas = plant.measurement();
-        if let Ok(w) = std::env::var("WAIR_TRACE") {
-            let mut it = w.split(',').map(|v| v.parse::<f64>().unwrap());
-            let (leg, t0, t1) = (it.next().unwrap() as usize, it.next().unwrap(), it.next().unwrap());
-            if meas.t >= t0 && meas.t <= t1 && steps % 2 == 0 {
-                let f = &meas.feet[leg];
-                let r = active.onboard.reference(t, &params, sc.thrust).unwrap();
-                let (tr, ct) = ctl
-                    .kf()
-                    .map(|k| (k.onboard.estimate().trust[leg], k.onboard.estimate().contact[leg]))
-                    .unwrap_or((0.0, false));
-                eprintln!("t {:.3} pos {:.4} {:.4} {:.4} v {:.3} {:.3} {:.3} f {:.2} {:.2} {:.2} c {} | plan {:?} grf {:.2} {:.2} {:.2} | trust {:.2} ok {} tau {:.2} {:.2} {:.2}", meas.t, f.position.x, f.position.y, f.position.z, f.velocity.x, f.velocity.y, f.velocity.z, f.force.x, f.force.y, f.force.z, f.contact as u8, r.legs[leg].mode, r.legs[leg].grf_ref.x, r.legs[leg].grf_ref.y, r.legs[leg].grf_ref.z, tr, ct as u8, plant.applied().torque[leg].x, plant.applied().torque[leg].y, plant.applied().torque[leg].z);
-            }
-        }
         metrics.update(meas, plant.applied(), planned_stance);
         if let Some(r) = rec.as_deref_mut() {
             if steps % series_every == 0 {
                 r.series(meas, plant.applied())?;
+                if let Some(e) = ctl.estimate_sample(plant.config().foot_radius) {
+                    r.estimate(&e)?;
+                }
             }
             if steps % scene_every == 0 {
                 r.scene(&plant, meas, plant.applied(), Some(&active.plan))?;

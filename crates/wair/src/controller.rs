@@ -151,6 +151,27 @@ impl Controller {
     }
 }
 
+impl Controller {
+    /// Estimate against truth for the log's `/estimate` topic, when an estimator runs: the last
+    /// scored step, heights above the ground (the foot balls' radius added back).
+    pub(crate) fn estimate_sample(&self, foot_radius: f64) -> Option<wairlog::EstimateSample> {
+        let k = self.kf()?;
+        let s = k.errors.as_ref()?.last;
+        let e = k.onboard.estimate();
+        Some(wairlog::EstimateSample {
+            t: s.t,
+            velocity_est: e.velocity_o.into(),
+            velocity_true: s.velocity_true.into(),
+            height_est: e.height + foot_radius,
+            height_true: s.height_true + foot_radius,
+            roll_pitch_est: s.roll_pitch,
+            roll_pitch_true: s.roll_pitch_true,
+            slope_est_deg: s.slope_est.to_degrees(),
+            slope_true_deg: s.slope_true.to_degrees(),
+        })
+    }
+}
+
 impl KfController {
     /// The robot held still for `hold_s` while the estimator calibrates and settles (module docs
     /// of [`Controller::start`]).
@@ -182,91 +203,7 @@ impl KfController {
         if self.onboard.observe(&frame, active).is_ok() {
             if let Some(err) = self.errors.as_mut() {
                 err.update(self.onboard.estimate(), &truth);
-                debug_dump(&err.last, self.onboard.estimate(), &truth);
             }
         }
     }
-}
-
-fn debug_dump(s: &sim::StepErrors, e: &onboard::Estimate, m: &Measurement) {
-    let (mut fv, mut nf) = (nalgebra::Vector3::zeros(), 0.0);
-    for f in &m.feet {
-        if f.contact && f.normal_force > 2.0 {
-            fv += f.velocity;
-            nf += 1.0;
-        }
-    }
-    if nf > 0.0 {
-        fv /= nf;
-    }
-    let p = hrom::Params::husky();
-    let kl = hrom::kinematics::KneeLeg::from_params(&p);
-    let (mut vk, mut nk) = (nalgebra::Vector3::zeros(), 0.0);
-    let (mut vke, mut nke) = (nalgebra::Vector3::zeros(), 0.0);
-    for leg in 0..4 {
-        if m.feet[leg].contact && m.feet[leg].normal_force > 2.0 {
-            let (qh, qhd) = kl.joints_to_hrom(&m.q[leg], &m.qd[leg]).unwrap();
-            let l = p.hip_offset[leg] + hrom::kinematics::foot_from_hip(&qh);
-            vk -= m.rotation * (m.omega.cross(&l) + hrom::kinematics::foot_from_hip_jacobian(&qh) * qhd);
-            nk += 1.0;
-            // the estimator's joint rates
-            let qe =
-                nalgebra::Vector3::new(e.joint_q[3 * leg], e.joint_q[3 * leg + 1], e.joint_q[3 * leg + 2]);
-            let qde =
-                nalgebra::Vector3::new(e.joint_qd[3 * leg], e.joint_qd[3 * leg + 1], e.joint_qd[3 * leg + 2]);
-            let (qh, qhd) = kl.joints_to_hrom(&qe, &qde).unwrap();
-            let l = p.hip_offset[leg] + hrom::kinematics::foot_from_hip(&qh);
-            vke -= m.rotation * (m.omega.cross(&l) + hrom::kinematics::foot_from_hip_jacobian(&qh) * qhd);
-            nke += 1.0;
-        }
-    }
-    if nk > 0.0 {
-        vk /= nk;
-        vke /= nke;
-    }
-    use std::io::Write;
-    thread_local! { static F: std::cell::RefCell<Option<std::fs::File>> = std::cell::RefCell::new(std::env::var("WAIR_EST_DUMP").ok().map(|p| std::fs::File::create(p).unwrap())); }
-    F.with(|f| {
-        if let Some(f) = f.borrow_mut().as_mut() {
-            let _ = writeln!(
-                f,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                s.t,
-                s.velocity,
-                s.height,
-                s.attitude.to_degrees(),
-                s.slope.to_degrees(),
-                s.position,
-                s.roll_pitch_true[0],
-                s.roll_pitch_true[1],
-                s.roll_pitch[0],
-                s.roll_pitch[1],
-                s.velocity_true.x,
-                s.velocity_true.z,
-                e.velocity_o.x,
-                e.velocity_o.z,
-                e.trust.iter().sum::<f64>(),
-                e.contact.iter().filter(|c| **c).count(),
-                e.gyro_bias.norm(),
-                fv.x,
-                fv.z,
-                m.velocity.x,
-                m.velocity.z,
-                vk.x,
-                vk.z,
-                vke.x,
-                vke.z,
-                nf,
-                (0..4).filter(|&i| e.trust[i] > 0.5 && !(m.feet[i].contact && m.feet[i].normal_force > 2.0)).count(),
-                (0..4).filter(|&i| e.trust[i] > 0.5).count(),
-                (0..4).filter(|&i| e.trust[i] > 0.5 && !(m.feet[i].contact && m.feet[i].normal_force > 2.0)).map(|i| m.feet[i].position.z - 0.015).fold(-1.0, f64::max),
-                (0..4).filter(|&i| e.trust[i] > 0.5 && !(m.feet[i].contact && m.feet[i].normal_force > 2.0)).map(|i| m.feet[i].velocity.norm()).fold(-1.0, f64::max),
-                (0..4).filter(|&i| e.trust[i] > 0.5 && m.feet[i].contact && m.feet[i].normal_force > 2.0).map(|i| m.feet[i].velocity.norm()).fold(-1.0, f64::max),
-                (0..12).filter(|&i| e.trust[i / 3] <= 0.0).map(|i| (e.joint_qd[i] - m.qd[i / 3][i % 3]).powi(2)).sum::<f64>(),
-                (0..12).filter(|&i| e.trust[i / 3] <= 0.0).count(),
-                (0..12).filter(|&i| e.trust[i / 3] > 0.0).map(|i| (e.joint_qd[i] - m.qd[i / 3][i % 3]).powi(2)).sum::<f64>(),
-                (0..12).filter(|&i| e.trust[i / 3] > 0.0).count()
-            );
-        }
-    });
 }

@@ -108,6 +108,21 @@ pub struct Summary {
     /// Sensor frames (or references) the onboard controller rejected; each held the previous
     /// command (–).
     pub rejected_frames: u64,
+    /// The three stances that slipped most (where to look in the log).
+    pub worst_stances: Vec<StanceSlip>,
+}
+
+/// One stance and its slip.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct StanceSlip {
+    /// Leg (0 FR, 1 FL, 2 HR, 3 HL).
+    pub leg: usize,
+    /// Touchdown (s).
+    pub t_start_s: f64,
+    /// Lift-off (s).
+    pub t_end_s: f64,
+    /// Largest tangential foot displacement in it (mm).
+    pub slip_mm: f64,
 }
 
 /// Statistics of the MPC ticks of a run (the initialisation solve excluded).
@@ -166,20 +181,8 @@ impl Summary {
         let kf = r.controller.kf();
         let errors = kf.and_then(|c| c.errors.as_ref());
         let deg = f64::to_degrees;
-        if std::env::var("WAIR_STANCES").is_ok() {
-            let mut st = m.stances.clone();
-            st.sort_by(|a, b| b.max_slip.total_cmp(&a.max_slip));
-            for x in st.iter().take(6) {
-                eprintln!(
-                    "stance leg {} t {:.3}-{:.3} slip {:.2} mm peak cone {:.3}",
-                    x.leg,
-                    x.t_start,
-                    x.t_end,
-                    x.max_slip * 1e3,
-                    x.peak_cone_use
-                );
-            }
-        }
+        let mut worst = m.stances.clone();
+        worst.sort_by(|a, b| b.max_slip.total_cmp(&a.max_slip));
         Summary {
             slope_deg: sc.slope_deg,
             climbed_m: r.climbed_m,
@@ -238,6 +241,16 @@ impl Summary {
             slope_error_deg_final: errors.map(|e| deg(e.last.slope)),
             slope_error_deg_max_after_1s: errors.map(|e| deg(e.slope_error_max_after_1s)),
             rejected_frames: kf.map(|c| c.onboard.rejected_frames()).unwrap_or(0),
+            worst_stances: worst
+                .iter()
+                .take(3)
+                .map(|s| StanceSlip {
+                    leg: s.leg,
+                    t_start_s: s.t_start,
+                    t_end_s: s.t_end,
+                    slip_mm: s.max_slip * 1e3,
+                })
+                .collect(),
         }
     }
 
