@@ -9,11 +9,16 @@
 //! a slope. Here the height measurement is the foot's distance along the estimated ground normal,
 //! `n̂ · p_f = d̂` ([`crate::plane`]).
 //!
+//! **Accelerometer bias.** Beyond MIT's filter, each axis carries the accelerometer's bias `b`
+//! (`v̇ = R̂ f_b + g − b`, a slow random walk): the feet's positions make it observable, and
+//! without it a bias of 0.2 m/s² (the top of a MEMS data sheet) left a 0.044 m/s velocity error
+//! at the filter's low process noise (measured at 45°).
+//!
 //! **Axes.** The filter works in the axes A of the estimated slope frame Ŝ (z along the ground
 //! normal) with origin at O's: there every measurement acts on one axis and the process noise is
-//! isotropic, so the 18-state filter splits exactly into three 6-state filters (`p_a, v_a`, four
-//! `f_{i,a}`) — x and y even share one covariance, as they see the same measurements. This is why
-//! a step costs ≈ 1 µs instead of an 18×18 update. When the plane estimate turns the axes, the
+//! isotropic, so the 21-state filter splits exactly into three 7-state filters (`p_a, v_a, b_a`,
+//! four `f_{i,a}`) — x and y even share one covariance, as they see the same measurements. This
+//! is why a step costs a few µs instead of a 21×21 update. When the plane estimate turns the axes, the
 //! means are rotated exactly and the per-axis covariances kept (the cross-axis terms this drops
 //! are of the order of the turn times the x/z covariance difference; the plane turns slowly once
 //! it has settled).
@@ -22,11 +27,14 @@ use hrom::N_LEGS;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-type M6 = SMatrix<f64, 6, 6>;
-type V6 = SVector<f64, 6>;
+type M6 = SMatrix<f64, NS, NS>;
+type V6 = SVector<f64, NS>;
+/// States per axis: position, velocity, accelerometer bias, four feet.
+const NS: usize = 7;
 const P: usize = 0;
 const V: usize = 1;
-const F0: usize = 2;
+const B: usize = 2;
+const F0: usize = 3;
 
 /// Noise model of the body filter. Standard deviations; process ones per √s.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -40,6 +48,10 @@ pub struct KfSettings {
     pub process_velocity: f64,
     /// Process noise of a stance foot (m/√s): how far it may creep. Default 1e-3.
     pub process_foot: f64,
+    /// Random walk of the accelerometer-bias state (m/s²/√s). Default 1e-3.
+    pub process_accel_bias: f64,
+    /// Initial standard deviation of the accelerometer bias (m/s²). Default 0.1.
+    pub initial_accel_bias: f64,
     /// Kinematic foot position relative to the body (m). Default 2e-3.
     pub sensor_foot_position: f64,
     /// Body velocity implied by a stance foot's kinematics (m/s). Default 0.2: the encoder rates
@@ -54,8 +66,9 @@ pub struct KfSettings {
     /// Contact inference: a planned stance foot whose implied body velocity differs from the
     /// filter's by more than this is not standing still — it slips, or carries no load and moves
     /// with the leg (on an overhang half of the planned stance samples hover 0–5 mm off the
-    /// surface at 0.13 m/s, measured) — and is treated as in swing this step (m/s). Default 0.05
-    /// (feet in contact move at < 0.022 m/s, 99th percentile, measured).
+    /// surface at 0.13 m/s, measured) — and is treated as in swing this step (m/s). Default 0.04
+    /// (feet in contact move at < 0.022 m/s, 99th percentile, measured; at 135° 0.08 lets the
+    /// robot fall in five seeds of six, 0.05 slips 15 mm in one of six, 0.04 ≤ 5.6 mm in all).
     pub contact_speed: f64,
 }
 
@@ -65,11 +78,13 @@ impl Default for KfSettings {
             process_position: 1e-3,
             process_velocity: 0.05,
             process_foot: 1e-3,
+            process_accel_bias: 1e-3,
+            initial_accel_bias: 0.1,
             sensor_foot_position: 2e-3,
             sensor_foot_velocity: 0.2,
             sensor_foot_height: 5e-3,
             trust_inflation: 100.0,
-            contact_speed: 0.05,
+            contact_speed: 0.04,
         }
     }
 }
@@ -81,6 +96,8 @@ impl KfSettings {
             ("estimation.kf.process_position", self.process_position),
             ("estimation.kf.process_velocity", self.process_velocity),
             ("estimation.kf.process_foot", self.process_foot),
+            ("estimation.kf.process_accel_bias", self.process_accel_bias),
+            ("estimation.kf.initial_accel_bias", self.initial_accel_bias),
             ("estimation.kf.sensor_foot_position", self.sensor_foot_position),
             ("estimation.kf.sensor_foot_velocity", self.sensor_foot_velocity),
             ("estimation.kf.sensor_foot_height", self.sensor_foot_height),
@@ -178,6 +195,7 @@ impl BodyKf {
         let mut p0 = M6::zeros();
         p0[(P, P)] = 1e-6;
         p0[(V, V)] = 1e-2;
+        p0[(B, B)] = k.initial_accel_bias * k.initial_accel_bias;
         for i in 0..N_LEGS {
             p0[(F0 + i, F0 + i)] = k.sensor_foot_position * k.sensor_foot_position + 1e-6;
         }
@@ -218,30 +236,35 @@ impl BodyKf {
         )
     }
 
-    /// Propagates by `dt` (s) with the body acceleration `a` (A axes, m/s²) and each foot's trust
-    /// (a foot in swing gets the inflated process noise, so its state follows the kinematics).
+    /// Accelerometer-bias estimate (A axes, m/s²).
+    pub fn accel_bias(&self) -> Vector3<f64> {
+        Vector3::new(self.x[0][B], self.x[1][B], self.x[2][B])
+    }
+
+    /// Propagates by `dt` (s) with the body acceleration `a` (A axes, m/s², bias not removed)
+    /// and each foot's trust (a foot in swing gets the inflated process noise).
     pub fn predict(&mut self, a: &Vector3<f64>, trust: &[f64; N_LEGS], dt: f64) {
         for (ax, x) in self.x.iter_mut().enumerate() {
-            x[P] += x[V] * dt + 0.5 * a[ax] * dt * dt;
-            x[V] += a[ax] * dt;
+            let acc = a[ax] - x[B];
+            x[P] += x[V] * dt + 0.5 * acc * dt * dt;
+            x[V] += acc * dt;
         }
         let k = &self.s.k;
         let mut q = V6::zeros();
         q[P] = k.process_position * k.process_position * dt;
         q[V] = k.process_velocity * k.process_velocity * dt;
+        q[B] = k.process_accel_bias * k.process_accel_bias * dt;
         for i in 0..N_LEGS {
             let infl = 1.0 + k.trust_inflation * (1.0 - trust[i].clamp(0.0, 1.0));
             q[F0 + i] = k.process_foot * k.process_foot * infl * dt;
         }
+        let mut f = M6::identity();
+        f[(P, V)] = dt;
+        f[(P, B)] = -0.5 * dt * dt;
+        f[(V, B)] = -dt;
         for cov in [&mut self.p_xy, &mut self.p_z] {
-            // F P Fᵀ with F = I + dt e_p e_vᵀ: row/column p gain dt × row/column v
-            let row_v = cov.row(V).into_owned();
-            let mut row_p = cov.row(P) + row_v * dt;
-            row_p[P] += dt * cov[(V, P)] + dt * dt * cov[(V, V)];
-            cov.set_row(P, &row_p);
-            let col = row_p.transpose();
-            cov.set_column(P, &col);
-            for i in 0..6 {
+            *cov = f * *cov * f.transpose();
+            for i in 0..NS {
                 cov[(i, i)] += q[i];
             }
         }
@@ -328,7 +351,7 @@ impl BodyKf {
     /// Re-expresses the state in axes turned by `turn` (new ← old): `p`, `v` and the feet are
     /// rotated exactly; the per-axis covariances are kept (module docs).
     pub fn rotate(&mut self, turn: &Matrix3<f64>) {
-        for j in [P, V, F0, F0 + 1, F0 + 2, F0 + 3] {
+        for j in [P, V, B, F0, F0 + 1, F0 + 2, F0 + 3] {
             let v = turn * Vector3::new(self.x[0][j], self.x[1][j], self.x[2][j]);
             for a in 0..3 {
                 self.x[a][j] = v[a];
@@ -358,7 +381,8 @@ mod tests {
         let f = feet();
         let mut kf = BodyKf::new(KfSettings::default(), &Vector3::zeros(), &f);
         let dt = 1e-3;
-        for k in 1..=2000 {
+        // 6 s: the accelerometer-bias state settles with the velocity
+        for k in 1..=6000 {
             let p = v_true * (k as f64 * dt);
             kf.predict(&Vector3::zeros(), &[1.0; 4], dt);
             let obs = core::array::from_fn(|i| FootObservation {
@@ -368,9 +392,13 @@ mod tests {
             });
             kf.update(&obs, Some(-0.26));
         }
-        assert!((kf.velocity() - v_true).norm() < 1e-6, "{}", kf.velocity());
-        let p = v_true * 2.0;
+        // velocity and bias decorrelate through the positions only, at about 1/t (measured
+        // 2.5e-5 m/s after 2 s, 8.9e-6 after 6 s)
+        assert!((kf.velocity() - v_true).norm() < 2e-5, "{}", kf.velocity());
+        let p = v_true * 6.0;
         assert!((kf.position() - p).norm() < 1e-3, "{} vs {p}", kf.position());
+        // weakly observable at constant velocity: 2.5e-4 m/s² left after 6 s (measured)
+        assert!(kf.accel_bias().norm() < 1e-3, "{}", kf.accel_bias());
         assert_eq!(kf.accepted(), [true; 4]);
     }
 
