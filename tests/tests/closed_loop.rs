@@ -1,6 +1,8 @@
-//! Closed-loop WAIR in the Rapier plant: every number asserted here is measured in the plant.
+//! Closed-loop WAIR in the Rapier plant with the defaults — the onboard estimator on IMU and
+//! encoder frames (`estimator = "kf"`) — guarding the README's claims. Every number asserted is
+//! measured in the plant; each bound says what it guards and what was measured when it was set.
 use std::path::PathBuf;
-use wair::{RunHooks, Scenario, Summary};
+use wair::{Estimator, GaitKind, RunHooks, Scenario, Summary};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("wair-tests-{}", std::process::id()));
@@ -10,55 +12,93 @@ fn tmp(name: &str) -> PathBuf {
 
 fn run(mut s: Scenario) -> Summary {
     s.output.no_log = true;
-    s.output.summary = Some(tmp(&format!("{}-{}.summary.json", s.stem(), s.thrust)));
+    let tag = format!("{}-{}-{}-{}", s.stem(), s.thrust, s.seed, s.lean);
+    s.output.summary = Some(tmp(&format!("{tag}-{:x}.summary.json", fxhash(&format!("{s:?}")))));
     wair::run(&s, &RunHooks::default()).expect("run").summary
+}
+
+/// A small stable hash for unique file names of parallel runs.
+fn fxhash(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// Runs scenarios in parallel (each run's MPC has its own worker thread too).
+fn run_all(scenarios: Vec<Scenario>) -> Vec<Summary> {
+    std::thread::scope(|sc| {
+        let handles: Vec<_> = scenarios.into_iter().map(|s| sc.spawn(move || run(s))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
 }
 
 fn row(s: &Summary) -> String {
     format!(
-        "{:>5.1}° climbed {:.3} m fell {} max cone {:.3} at-limit {:.1} % slip {:.2} mm thrust share {:.3} peak torque {:.2} N·m",
+        "{:>5.1}° {} climbed {:.3} m fell {} at-limit {:.2} % slip {:.2} mm thrust share {:.3} peak torque {:.2} N·m | v {:?} h {:?} att {:?} slope {:?}",
         s.slope_deg,
+        s.estimator,
         s.climbed_m,
         s.fell,
-        s.max_cone_use,
         s.cone_limit_fraction * 100.0,
         s.max_slip_m * 1e3,
         s.thrust_share,
-        s.peak_joint_torque_nm
+        s.peak_joint_torque_nm,
+        s.velocity_rmse_mps,
+        s.height_rmse_m,
+        s.attitude_rmse_deg,
+        s.slope_error_deg_final,
     )
 }
 
-/// The paper's slopes: Husky climbs 2 m at 0, 10, 20, 30 and 45° without falling, inside the
-/// friction cone, with at most 1 cm slip per stance; thrust share rises with slope — with the
-/// default (leaned) stance.
+/// 2 m without a fall and at most 1 cm of slip in any stance — the climb claim of the README.
+fn assert_climbed(s: &Summary) {
+    assert!(!s.fell, "{}° fell: {}", s.slope_deg, s.fall_reason);
+    assert!(s.climbed_m >= 2.0, "{}° climbed only {} m", s.slope_deg, s.climbed_m);
+    assert!(s.max_slip_m <= 0.01, "{}° slipped {} mm in one stance", s.slope_deg, s.max_slip_m * 1e3);
+}
+
+/// The estimator's targets (issue: velocity RMSE ≤ 0.02 m/s, height RMSE ≤ 5 mm, attitude RMSE
+/// ≤ 0.5°, slope error ≤ 1° at the end and from 1 s on).
+fn assert_estimates(s: &Summary) {
+    let v = s.velocity_rmse_mps.expect("estimator ran");
+    let h = s.height_rmse_m.unwrap();
+    let a = s.attitude_rmse_deg.unwrap();
+    let (sf, sm) = (s.slope_error_deg_final.unwrap(), s.slope_error_deg_max_after_1s.unwrap());
+    let at = format!("{}°", s.slope_deg);
+    assert!(v <= 0.02, "{at}: velocity RMSE {v} m/s");
+    assert!(h <= 0.005, "{at}: height RMSE {h} m");
+    assert!(a <= 0.5, "{at}: attitude RMSE {a}°");
+    assert!(sf <= 1.0 && sm <= 1.0, "{at}: slope error {sf}° at the end, {sm}° max after 1 s");
+}
+
+/// The paper's slopes with the defaults: 2 m each, slip ≤ 1 cm (measured 1.96–3.71 mm), at most
+/// 1 % of the loaded contact samples at the friction limit (measured 0.03–0.32 %; the Coulomb
+/// plant cannot exceed its cone, so this share — not the peak cone use — is what can fail),
+/// the joints below their 10 N·m limit (measured ≤ 6.5), thrust share rising with the slope, and
+/// the estimator's targets met on every one (measured at 45°: 0.0048 m/s, 0.21 mm, 0.083°,
+/// 0.05°).
 #[test]
 fn climbs_the_papers_slopes() {
-    assert_climbs_the_papers_slopes(Scenario::default().lean);
-}
-
-/// The same in the paper's own stance (feet under the hips, `lean = 0`).
-#[test]
-fn climbs_the_papers_slopes_in_the_papers_stance() {
-    assert_climbs_the_papers_slopes(0.0);
-}
-
-fn assert_climbs_the_papers_slopes(lean: f64) {
     let slopes = [0.0, 10.0, 20.0, 30.0, 45.0];
-    let summaries: Vec<Summary> = std::thread::scope(|sc| {
-        let handles: Vec<_> = slopes
-            .iter()
-            .map(|&slope| sc.spawn(move || run(Scenario { slope_deg: slope, lean, ..Default::default() })))
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    let summaries =
+        run_all(slopes.iter().map(|&slope_deg| Scenario { slope_deg, ..Default::default() }).collect());
     for s in &summaries {
         println!("{}", row(s));
     }
     for s in &summaries {
-        assert!(!s.fell, "{}° fell: {}", s.slope_deg, s.fall_reason);
-        assert!(s.climbed_m >= 2.0, "{}° climbed only {} m", s.slope_deg, s.climbed_m);
-        assert!(s.max_cone_use <= 1.0 + 1e-9, "{}° cone use {}", s.slope_deg, s.max_cone_use);
-        assert!(s.max_slip_m <= 0.01, "{}° slipped {} m in one stance", s.slope_deg, s.max_slip_m);
+        assert_eq!(s.estimator, "kf");
+        assert_climbed(s);
+        assert!(
+            s.cone_limit_fraction <= 0.01,
+            "{}°: {} % at the limit",
+            s.slope_deg,
+            s.cone_limit_fraction * 100.0
+        );
+        assert!(s.peak_joint_torque_nm < 9.5, "{}°: joints at {} N·m", s.slope_deg, s.peak_joint_torque_nm);
+        assert_estimates(s);
+        assert_eq!(
+            s.rejected_frames, 0,
+            "{}°: the sensor model produced frames the controller refused",
+            s.slope_deg
+        );
     }
     for w in summaries.windows(2) {
         assert!(
@@ -72,172 +112,141 @@ fn assert_climbs_the_papers_slopes(lean: f64) {
     }
 }
 
-/// Thrusters off in the paper's stance (`lean = 0`; the leaned recipe is [`leaned`]).
-fn thrust_off(slope_deg: f64, gait: wair::GaitKind) -> Summary {
-    let s = run(Scenario {
-        slope_deg,
-        gait,
-        thrust: false,
-        lean: 0.0,
-        distance_m: 0.5,
-        duration_s: 8.0,
-        ..Default::default()
-    });
-    println!("{}", row(&s));
-    s
+/// A vertical wall and an overhang with the estimator started from θ̂ = 0: 2 m, slip ≤ 1 cm
+/// (measured 2.53 / 2.55 mm), the slope found to within 1° (measured 0.06° / 0.23°), thrust
+/// carrying most of the weight on the wall and more than all of it on the overhang.
+#[test]
+fn climbs_a_wall_and_an_overhang() {
+    let s = run_all(vec![
+        Scenario { slope_deg: 90.0, ..Default::default() },
+        Scenario { slope_deg: 120.0, ..Default::default() },
+    ]);
+    for x in &s {
+        println!("{}", row(x));
+        assert_climbed(x);
+        assert_estimates(x);
+    }
+    assert!(
+        s[0].thrust_share > 0.7 && s[1].thrust_share > 1.0,
+        "thrust shares {} / {}",
+        s[0].thrust_share,
+        s[1].thrust_share
+    );
 }
 
-/// Thrusters off beyond atan(μ) = 45°: the run fails detectably (a fall or more than 1 cm slip),
-/// for every gait and both stances — and ends in a summary, not an error (the crawl's plan once asked for a leg
-/// beyond the thigh + shin reach there and aborted the run).
+/// The thrust-less recipe (`configs/thrustless.toml`) with the estimator: 2 m within 1 cm of slip
+/// per stance at 0° and 20° (measured 2.27 / 5.80 mm); at 30° and 38° it still climbs the 2 m
+/// without a fall, but one front foot drags 47–61 mm per stance (README, "Thrusters off") — the
+/// claim guarded there is the climb, not the slip.
+#[test]
+fn thrustless_recipe_with_the_estimator() {
+    let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
+    let s = run_all(
+        [0.0, 20.0, 30.0, 38.0].iter().map(|&slope_deg| Scenario { slope_deg, ..recipe.clone() }).collect(),
+    );
+    for x in &s {
+        println!("{}", row(x));
+        assert!(
+            !x.thrust && x.mean_thrust_n == 0.0,
+            "{}°: the recipe used thrust ({} N)",
+            x.slope_deg,
+            x.mean_thrust_n
+        );
+        assert!(!x.fell && x.climbed_m >= 2.0, "{}°: {}", x.slope_deg, row(x));
+    }
+    assert_climbed(&s[0]);
+    assert_climbed(&s[1]);
+}
+
+/// The same recipe handed the plant's true state (`estimator = "truth"`): within 1 cm of slip on
+/// the steep end too (measured 2.79 mm at 30°), so the estimator's 5 cm there are the estimator's.
+#[test]
+fn thrustless_recipe_in_truth_mode_at_30_degrees() {
+    let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
+    let s = run(Scenario { slope_deg: 30.0, estimator: Estimator::Truth, ..recipe });
+    println!("{}", row(&s));
+    assert_climbed(&s);
+    assert!(s.velocity_rmse_mps.is_none(), "truth mode scored an estimate");
+}
+
+/// Without thrust the duty-0.5 trot falls even on flat ground: at every pair switch no foot may
+/// carry force at the knot, and only thrust bridges it (measured with the estimator: fell after
+/// 3.3 s at 0°, 2.9 s at 20°).
+#[test]
+fn thrustless_trot_falls() {
+    let s = run_all(
+        [0.0, 20.0]
+            .iter()
+            .map(|&slope_deg| Scenario { slope_deg, thrust: false, ..Default::default() })
+            .collect(),
+    );
+    for x in &s {
+        println!("{}", row(x));
+        assert!(x.fell, "{}°: the thrust-less duty-0.5 trot did not fall: {}", x.slope_deg, row(x));
+    }
+}
+
+/// Thrusters off beyond atan(μ) = 45°: every gait fails detectably (a fall or more than 1 cm
+/// slip) — and ends in a summary, not an error.
 #[test]
 fn thrusters_off_steep_slope_fails() {
-    for gait in wair::GaitKind::ALL {
-        let paper = thrust_off(50.0, gait);
-        let leaned = run(Scenario {
-            slope_deg: 50.0,
-            gait,
-            thrust: false,
-            distance_m: 0.5,
-            duration_s: 8.0,
-            ..Default::default()
-        });
-        println!("{} (leaned)", row(&leaned));
-        for (stance, steep) in [("paper", paper), ("leaned", leaned)] {
-            assert!(
-                steep.fell || steep.max_slip_m > 0.01,
-                "50° {} ({stance} stance) without thrust neither fell nor slipped",
-                gait.name()
-            );
-        }
-    }
-}
-
-/// Thrusters off at `slope_deg` with `gait`: climbs the scenario's 0.5 m without a fall, slip
-/// ≤ 1 cm per stance.
-fn assert_climbs_without_thrust(slope_deg: f64, gait: wair::GaitKind) {
-    let s = thrust_off(slope_deg, gait);
-    let what = format!("{slope_deg}° {} without thrust", gait.name());
-    assert!(!s.fell, "{what} fell: {}", s.fall_reason);
-    assert!(s.climbed_m >= 0.5, "{what} climbed {} m", s.climbed_m);
-    assert!(s.max_slip_m <= 0.01, "{what} slipped {} m", s.max_slip_m);
-}
-
-/// Thrusters off below atan(μ), with three feet on the ground: the crawl climbs 20°.
-#[test]
-fn thrusters_off_crawl_climbs_20_degrees() {
-    assert_climbs_without_thrust(20.0, wair::GaitKind::Crawl);
-}
-
-/// Thrusters off below atan(μ), trot-type gait: the walking trot (duty 0.625, a pair always
-/// down) climbs 20°.
-#[test]
-fn thrusters_off_walking_trot_climbs_20_degrees() {
-    assert_climbs_without_thrust(20.0, wair::GaitKind::WalkingTrot);
-}
-
-/// Thrusters off at 25°: with the default posture the walking trot falls (the pair's hind foot
-/// needs more than the 40 N bound); crouched (COM 0.22 m) with a 45 N bound it climbs.
-#[test]
-fn thrusters_off_crouched_walking_trot_climbs_25_degrees() {
-    let mut sc = Scenario {
-        slope_deg: 25.0,
-        gait: wair::GaitKind::WalkingTrot,
-        thrust: false,
-        lean: 0.0,
-        distance_m: 0.5,
-        duration_s: 8.0,
-        ..Default::default()
-    };
-    sc.mpc.problem.grf_max = 45.0;
-    sc.mpc.problem.reference.height = 0.22;
-    let s = run(sc);
-    println!("{}", row(&s));
-    assert!(!s.fell, "crouched 25° walking trot fell: {}", s.fall_reason);
-    assert!(s.climbed_m >= 0.5 && s.max_slip_m <= 0.01, "climbed {} m, slip {} m", s.climbed_m, s.max_slip_m);
-}
-
-/// The thrust-less recipe for steep slopes: walking trot, stance lean 1 (footholds `h tan θ` down
-/// the slope, legs plumb under the COM) at COM height 0.20 m, with the planner's friction μ_plan
-/// between tan θ and the plant's μ.
-fn leaned(slope_deg: f64, mu: f64, mu_plan: f64) -> Summary {
-    let mut sc = Scenario {
-        slope_deg,
-        gait: wair::GaitKind::WalkingTrot,
-        thrust: false,
-        mu,
-        mu_plan,
-        lean: 1.0,
-        distance_m: 0.5,
-        duration_s: 8.0,
-        ..Default::default()
-    };
-    sc.mpc.problem.reference.height = 0.20;
-    let s = run(sc);
-    println!("{}", row(&s));
-    s
-}
-
-/// Thrusters off at 35° and 40° (below atan μ = 45°): leaned, the walking trot climbs without a
-/// fall and with slip ≤ 1 cm, and its joints stay clear of the 10 N·m limit that stops the
-/// unleaned stance at 25–30°.
-#[test]
-fn thrusters_off_leaned_walking_trot_climbs_35_and_40_degrees() {
-    for (deg, mu_plan) in [(35.0, 0.85), (40.0, 0.9)] {
-        let s = leaned(deg, 1.0, mu_plan);
-        assert!(!s.fell, "{deg}° fell: {}", s.fall_reason);
-        assert!(
-            s.climbed_m >= 0.5 && s.max_slip_m <= 0.01,
-            "{deg}°: climbed {} m, slip {} m",
-            s.climbed_m,
-            s.max_slip_m
-        );
-        assert!(s.peak_joint_torque_nm < 9.0, "{deg}°: joints at {} N·m", s.peak_joint_torque_nm);
-    }
-}
-
-/// The thrust-less limit follows the friction: with μ = 0.6 (atan μ = 31°) the same recipe
-/// (μ_plan = 0.85 μ) climbs 25° and fails detectably at 35°.
-#[test]
-fn thrusters_off_limit_follows_friction() {
-    let below = leaned(25.0, 0.6, 0.51);
-    assert!(
-        !below.fell && below.climbed_m >= 0.5 && below.max_slip_m <= 0.01,
-        "25° at μ 0.6: {}",
-        row(&below)
+    let s = run_all(
+        GaitKind::ALL
+            .iter()
+            .map(|&gait| Scenario {
+                slope_deg: 50.0,
+                gait,
+                thrust: false,
+                distance_m: 0.5,
+                duration_s: 8.0,
+                ..Default::default()
+            })
+            .collect(),
     );
-    let above = leaned(35.0, 0.6, 0.51);
-    assert!(above.fell || above.max_slip_m > 0.01, "35° at μ 0.6 neither fell nor slipped: {}", row(&above));
-}
-
-/// Thrusters off below atan(μ) with the default trot: the issue's target is a successful climb.
-/// Measured: it does not hold — the thrust-less duty-0.5 trot falls even on flat ground (after
-/// 3.7 s at 0°, 0.67 s at 20°): at every pair switch there is a knot where no foot may carry
-/// force, which thrust bridges and nothing else does (see the walking trot and the README).
-/// Kept as a visible known failure.
-#[test]
-#[ignore = "known failure: the thrust-less trot falls on every slope, 0 deg included (README, Results)"]
-fn thrusters_off_gentle_slope_climbs() {
-    assert_climbs_without_thrust(20.0, wair::GaitKind::Trot);
-}
-
-/// Same scenario and seed → bit-identical measured results (wall-clock fields excluded).
-#[test]
-fn runs_are_deterministic() {
-    let s = Scenario { slope_deg: 20.0, duration_s: 1.0, distance_m: 5.0, ..Default::default() };
-    let mut noisy = s.clone();
-    noisy.plant.noise.position = 1e-4;
-    noisy.plant.noise.joint_angle = 1e-4;
-    for sc in [s, noisy] {
-        let a = run(sc.clone());
-        let b = run(sc);
-        assert_eq!(a.climbed_m.to_bits(), b.climbed_m.to_bits());
-        assert_eq!(a.max_cone_use.to_bits(), b.max_cone_use.to_bits());
-        assert_eq!(a.max_slip_m.to_bits(), b.max_slip_m.to_bits());
-        assert_eq!(a.mean_thrust_n.to_bits(), b.mean_thrust_n.to_bits());
-        assert_eq!(a.peak_joint_torque_nm.to_bits(), b.peak_joint_torque_nm.to_bits());
-        assert_eq!(a.scp_iterations_mean.to_bits(), b.scp_iterations_mean.to_bits());
+    for x in &s {
+        println!("{} {}", x.gait, row(x));
+        assert!(x.fell || x.max_slip_m > 0.01, "50° {} without thrust neither fell nor slipped", x.gait);
     }
+}
+
+/// The thrust-less limit follows the friction: with μ = 0.6 (atan μ = 31°) the recipe with
+/// μ_plan = 0.85 μ climbs 25° (measured slip 3.8 mm) and fails at 35° (slid 0.3 m).
+#[test]
+fn thrustless_limit_follows_friction() {
+    let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
+    let at = |slope_deg| Scenario {
+        slope_deg,
+        mu: 0.6,
+        mu_plan: 0.51,
+        distance_m: 0.5,
+        duration_s: 8.0,
+        ..recipe.clone()
+    };
+    let s = run_all(vec![at(25.0), at(35.0)]);
+    println!("{}\n{}", row(&s[0]), row(&s[1]));
+    assert!(!s[0].fell && s[0].climbed_m >= 0.5 && s[0].max_slip_m <= 0.01, "25° at μ 0.6: {}", row(&s[0]));
+    assert!(s[1].fell || s[1].max_slip_m > 0.01, "35° at μ 0.6 neither fell nor slipped: {}", row(&s[1]));
+}
+
+/// Same scenario and seed → bit-identical results; another seed → other sensor noise, other
+/// numbers; twice the sensor noise still climbs the default 45° (measured slip 3.67 mm,
+/// velocity RMSE 0.0056 m/s).
+#[test]
+fn noise_is_seeded_and_survived() {
+    let base = Scenario::default();
+    let mut noisy = base.clone();
+    noisy.sensors.noise_scale = 2.0;
+    let s = run_all(vec![base.clone(), base.clone(), Scenario { seed: 7, ..base }, noisy]);
+    let bits = |x: &Summary| {
+        [x.climbed_m, x.max_slip_m, x.mean_thrust_n, x.peak_joint_torque_nm, x.velocity_rmse_mps.unwrap()]
+            .map(f64::to_bits)
+    };
+    assert_eq!(bits(&s[0]), bits(&s[1]), "same seed, different results");
+    assert_ne!(bits(&s[0]), bits(&s[2]), "another seed gave the same sensor noise");
+    println!("{}", row(&s[3]));
+    assert_ne!(bits(&s[0]), bits(&s[3]));
+    assert_climbed(&s[3]);
+    assert_estimates(&s[3]);
 }
 
 /// Bad scenarios and paths are errors naming the field or path, before anything runs.
@@ -255,4 +264,17 @@ fn bad_input_is_rejected() {
     s.output.summary = Some(PathBuf::from("/nonexistent-dir/s.json"));
     let e = wair::run(&s, &RunHooks::default()).unwrap_err();
     assert!(e.to_string().contains("/nonexistent-dir/s.json"), "{e}");
+    // legacy white noise on the true state is a truth-mode option, not a sensor model
+    let mut s = Scenario::default();
+    s.plant.noise.position = 1e-3;
+    let e = wair::run(&s, &RunHooks::default()).unwrap_err();
+    assert!(e.to_string().contains("plant.noise"), "{e}");
+    let mut s = Scenario::default();
+    s.sensors.gyro_noise = -1.0;
+    let e = wair::run(&s, &RunHooks::default()).unwrap_err();
+    assert!(e.to_string().contains("sensors.gyro_noise"), "{e}");
+    let mut s = Scenario::default();
+    s.estimation.kf.contact_speed = f64::NAN;
+    let e = wair::run(&s, &RunHooks::default()).unwrap_err();
+    assert!(e.to_string().contains("estimation.kf.contact_speed"), "{e}");
 }

@@ -1,4 +1,4 @@
-//! `wair-cli report`: the paper's figures regenerated from wair logs (issue 6).
+//! `wair-cli report`: the paper's figures regenerated from wair logs.
 //!
 //! Input: MCAP logs (`wair-<slope>deg.mcap`, as written by `simulate` and `sweep`) or directories
 //! scanned for `*.mcap` (unfinished `*.mcap.partial` files are ignored). Beside each log, the

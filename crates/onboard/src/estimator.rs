@@ -47,7 +47,7 @@ pub struct EstimatorSettings {
     /// Trust ramps in over the first and out over the last `trust_ramp` of a stance (fraction of
     /// the stance, –). Default 0.2 (MIT).
     pub trust_ramp: f64,
-    /// Length of the calibration at rest at start-up (s). Default 0.25.
+    /// Length of the calibration at rest at start-up (s). Default 0.2.
     pub calibration_s: f64,
     /// Joint rates of a standing leg from the body's estimated motion (its contact point does not
     /// move: `q̇ = −J_c⁻¹ (Rᵀ v̂ + ω × l_c)`) instead of the differentiated encoders, whose rates
@@ -65,7 +65,7 @@ impl Default for EstimatorSettings {
             joints: JointFilterSettings::default(),
             frame_limits: FrameLimits::default(),
             trust_ramp: 0.2,
-            calibration_s: 0.25,
+            calibration_s: 0.2,
             stance_rates_from_body: false,
         }
     }
@@ -119,6 +119,9 @@ pub struct Estimate {
     pub trust: [f64; N_LEGS],
     /// Feet whose stance measurements were used (trusted and consistent) this step.
     pub contact: [bool; N_LEGS],
+    /// The body filter's foot positions (foot-ball centres) in O (m): the footholds of the
+    /// standing feet, the kinematic feet of the others.
+    pub feet_o: [Vector3<f64>; N_LEGS],
     /// Gyro bias estimate (rad/s, body).
     pub gyro_bias: Vector3<f64>,
     /// Joint angles as used (the encoders'), flat (rad).
@@ -143,6 +146,7 @@ impl Default for Estimate {
             height: 0.0,
             trust: [0.0; N_LEGS],
             contact: [false; N_LEGS],
+            feet_o: [Vector3::zeros(); N_LEGS],
             gyro_bias: Vector3::zeros(),
             joint_q: [0.0; N_JOINTS],
             joint_qd: [0.0; N_JOINTS],
@@ -399,6 +403,9 @@ impl Estimator {
         e.trust = trust;
         e.gyro_bias = *self.attitude.bias();
         let omega = self.attitude.omega(gyro);
+        if let Some(run) = &self.run {
+            e.feet_o = core::array::from_fn(|leg| run.axes * run.kf.foot(leg));
+        }
         let (axes, p_o, v_o, d, ready) = match &self.run {
             Some(run) => (
                 run.axes,

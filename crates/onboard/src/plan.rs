@@ -105,7 +105,7 @@ impl ActivePlan {
         if k.x.len() != n || k.xdot.len() != n || k.u.len() != n || k.stance.len() + 1 != n {
             return Err(OnboardError::Plan { reason: "knot arrays of different lengths" });
         }
-        if k.t.windows(2).any(|w| !(w[1] > w[0])) || !k.t.iter().all(|v| v.is_finite()) {
+        if !k.t.iter().all(|v| v.is_finite()) || k.t.windows(2).any(|w| w[1] <= w[0]) {
             return Err(OnboardError::Plan { reason: "knot times not increasing" });
         }
         let finite = |v: &[State]| v.iter().all(|x| x.iter().all(|e| e.is_finite()));

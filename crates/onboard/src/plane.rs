@@ -29,9 +29,9 @@ pub struct PlaneSettings {
     /// Default 1.0 (two trot periods).
     pub memory_s: f64,
     /// Initial weight of the level prior (m²; compare with the footholds' spread, ≈ 0.04 m²
-    /// along the body). Default 1.
+    /// along the body). Default 0.1.
     pub prior_weight: f64,
-    /// Decay time of the level prior (s). Default 0.025.
+    /// Decay time of the level prior (s). Default 0.02.
     pub prior_s: f64,
     /// Below this slope the x axis of Ŝ blends into the start-up heading (deg). Default 3.
     pub heading_blend_deg: f64,
@@ -39,7 +39,7 @@ pub struct PlaneSettings {
 
 impl Default for PlaneSettings {
     fn default() -> Self {
-        Self { memory_s: 1.0, prior_weight: 1.0, prior_s: 0.025, heading_blend_deg: 3.0 }
+        Self { memory_s: 1.0, prior_weight: 0.1, prior_s: 0.02, heading_blend_deg: 3.0 }
     }
 }
 
@@ -94,10 +94,13 @@ impl GroundPlane {
         libm::acos(self.n.z.clamp(-1.0, 1.0))
     }
 
-    /// Whether the level prior has faded (weight below 1e-4 m², ≈ 9 `prior_s` after start-up
-    /// with the defaults) and footholds carry the fit.
+    /// Whether the level prior has faded — its weight below 1e-7 m², 14 `prior_s` after start-up
+    /// with the defaults, when it tilts the normal by < 1e-4° — and footholds carry the fit. Only
+    /// then do the stance feet's heights pin them to the plane: pinned earlier, the feet follow
+    /// the not-yet-tilted plane and the two converge together at the plane's memory (measured:
+    /// settled at 1e-4 m², θ̂ was still 0.03° off and took seconds to reach 1e-4°).
     pub fn settled(&self) -> bool {
-        self.prior < 1e-4 && self.w > 0.0
+        self.prior < 1e-7 && self.w > 0.0
     }
 
     /// Signed distance of `p` (O frame, m) above the plane (m).

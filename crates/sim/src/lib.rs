@@ -34,7 +34,6 @@
 //! # Ok::<(), sim::SimError>(())
 //! ```
 pub mod config;
-pub mod delay;
 pub mod error;
 pub mod estimate_errors;
 pub mod measurement;
@@ -46,7 +45,6 @@ pub mod sensors;
 pub mod slope;
 
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
-pub use delay::DelayLine;
 pub use error::SimError;
 pub use estimate_errors::{EstimateErrors, StepErrors};
 pub use hrom::kinematics::KneeLeg;

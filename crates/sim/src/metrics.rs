@@ -101,6 +101,7 @@ impl Metrics {
 
     /// Adds one step: `m` the measurement after the step, `applied` the input that was applied,
     /// `planned_stance` the plan's contact flags at that step (for [`Self::at_limit`]).
+    #[allow(clippy::needless_range_loop)] // legs index parallel arrays
     pub fn update(&mut self, m: &Measurement, applied: &PlantInput, planned_stance: [bool; N_LEGS]) {
         self.samples += 1;
         let thrust = applied.thrust.norm();

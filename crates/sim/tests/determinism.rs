@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use onboard::static_grf;
 use onboard::{LegController, LegControllerConfig, PlanReference};
-use sim::{DelayLine, Plant, PlantConfig, PlantInput};
+use sim::{Plant, PlantConfig, PlantInput, SensorConfig, SensorModel};
 
 fn run() -> Vec<u64> {
     let mut cfg = PlantConfig { slope_deg: 20.0, ..Default::default() };
@@ -15,7 +15,8 @@ fn run() -> Vec<u64> {
         .unwrap();
     let q_ref = Vector3::new(0.0, 0.0, 0.30);
     let mass = plant.total_mass();
-    let mut delay = DelayLine::new(1, PlanReference::default());
+    // the reference computed at step k acts at step k + 1 (a one-step delay)
+    let mut delayed = PlanReference::default();
     let mut u = PlantInput::default();
     let mut bits = Vec::new();
     for k in 0..1500 {
@@ -24,7 +25,7 @@ fn run() -> Vec<u64> {
         let grf = static_grf(mass, &m.position, &feet, [true; 4], &plant.gravity_s(), &Vector3::zeros());
         let mut r = PlanReference::stand(&q_ref, &grf);
         r.thrust = Vector3::new(3.0 * (k as f64 * 0.01).sin(), 0.0, 2.0);
-        let r = delay.push(r);
+        let r = std::mem::replace(&mut delayed, r);
         if k == 0 {
             continue;
         }
@@ -39,6 +40,37 @@ fn run() -> Vec<u64> {
         }
     }
     bits
+}
+
+/// The sensor model's frames of a run of the plant at rest (seeded noise, biases, walk).
+fn frames(seed: u64) -> Vec<u64> {
+    let plant = Plant::new(PlantConfig { slope_deg: 30.0, ..Default::default() }).unwrap();
+    let mut s =
+        SensorModel::new(SensorConfig { orientation: true, joint_rates: true, ..Default::default() }, seed)
+            .unwrap();
+    let m = *plant.measurement();
+    (0..500)
+        .flat_map(|k| {
+            let f = s.sample(&plant, &m, k as f64 * 1e-3, 1e-3);
+            let q = f.imu.quat.unwrap();
+            let mut v: Vec<u64> = f
+                .imu
+                .gyro
+                .iter()
+                .chain(f.imu.accel.iter())
+                .chain(q.coords.iter())
+                .map(|x| x.to_bits())
+                .collect();
+            v.extend(f.q.iter().chain(f.qd.unwrap().iter()).map(|x| x.to_bits()));
+            v
+        })
+        .collect()
+}
+
+#[test]
+fn sensor_frames_are_seeded() {
+    assert_eq!(frames(4), frames(4));
+    assert_ne!(frames(4), frames(5));
 }
 
 #[test]

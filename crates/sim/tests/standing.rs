@@ -95,8 +95,9 @@ fn stands_on_slopes_with_and_without_thrust() {
         s45n * 1e3
     );
     assert!(d30 < 5e-3 && s30 < 1e-3, "30° stance slipped");
-    // Static need is tan 30° = 0.577; the peak includes the touchdown transient of the start.
-    assert!(c30 > 0.5 && c30 < 0.8, "30° stance cone use {c30}");
+    // Static need is tan 30° = 0.577; the peak includes the touchdown transient of the start
+    // (measured 0.82 with the default stance damping 0.15 N·m·s/rad, 0.77 with the former 0.3).
+    assert!(c30 > 0.5 && c30 < 0.85, "30° stance cone use {c30}");
     assert!(d45 < 5e-3 && s45 < 1e-3 && c45 < 0.1, "45° stance with thrust slipped");
     // Without thrust the 45° stance needs the whole cone (tan 45° = μ = 1): it slides.
     assert!(d45n > 0.1, "45° stance without thrust should slide: {d45n}");

@@ -31,7 +31,7 @@ pub(crate) struct TruthController {
 
 /// One of the two modes.
 pub(crate) enum Controller {
-    Truth(TruthController),
+    Truth(Box<TruthController>),
     Kf(Box<KfController>),
 }
 
@@ -55,11 +55,11 @@ impl Controller {
             }))
         };
         let truth = |shadow| -> Result<Self, RunError> {
-            Ok(Controller::Truth(TruthController {
+            Ok(Controller::Truth(Box::new(TruthController {
                 legs: LegController::new(sc.leg_control, params, foot_radius)?,
                 m: *plant.measurement(),
                 shadow,
-            }))
+            })))
         };
         match sc.estimator {
             Estimator::Truth => truth(None),

@@ -511,5 +511,6 @@ mod tests {
         assert!(!s.thrust);
         assert_eq!((s.gait, s.lean, s.mu_plan), (GaitKind::WalkingTrot, 1.0, 0.85));
         assert_eq!(s.mpc.problem.reference.height, 0.20);
+        assert_eq!(s.leg_control.kd_stance, [0.3; 3]);
     }
 }
