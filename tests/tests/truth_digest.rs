@@ -4,8 +4,8 @@
 //! controller into `onboard`, the MPC onto its worker thread and the metrics into `sim` changed
 //! no arithmetic.
 //!
-//! Two things did change on purpose and are pinned here to their old values: the stance
-//! damping (default 0.15 now, 0.3 then — `leg_control.kd_stance`), and nothing else. The summaries
+//! One thing did change on purpose and is pinned here to its old value: the stance damping
+//! (default 0.15 now, 0.3 then — `leg_control.kd_stance`). The summaries
 //! below were recorded with `wair-cli simulate --quiet --no-log` at `74efdd5`. (The switch of the
 //! knee-leg trigonometry from the platform's libm to the `libm` crate, one commit earlier, moved
 //! these numbers by at most 1.5e-12 relative at 0–90° and 1.5e-8 at 135°; see that commit.)

@@ -52,6 +52,26 @@ pub struct ScenarioFlags {
     /// Write no MCAP log.
     #[arg(long)]
     no_log: bool,
+    /// Terrain profile `angle:length,…` (deg:m along the surface), e.g. `0:0.6,45:3` — 0.6 m flat,
+    /// then 45° for 3 m; the robot starts on the first segment.
+    #[arg(long, value_name = "ANGLE:LENGTH,...")]
+    terrain: Option<String>,
+}
+
+/// `0:0.6,45:3` → `[[0, 0.6], [45, 3]]`; an error names the piece.
+fn parse_terrain(text: &str) -> Result<Vec<[f64; 2]>, String> {
+    text.split(',')
+        .enumerate()
+        .map(|(k, piece)| {
+            let (a, l) = piece
+                .split_once(':')
+                .ok_or_else(|| format!("--terrain segment {k} `{piece}`: expected ANGLE:LENGTH (deg:m)"))?;
+            let num = |v: &str, what: &str| {
+                v.trim().parse::<f64>().map_err(|e| format!("--terrain segment {k} {what} `{v}`: {e}"))
+            };
+            Ok([num(a, "angle_deg")?, num(l, "length_m")?])
+        })
+        .collect()
 }
 
 impl ScenarioFlags {
@@ -90,6 +110,9 @@ impl ScenarioFlags {
         }
         if self.no_log {
             s.output.no_log = true;
+        }
+        if let Some(t) = &self.terrain {
+            s.terrain.segments = parse_terrain(t).map_err(InputError)?;
         }
         Ok(s)
     }

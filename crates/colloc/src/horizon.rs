@@ -38,6 +38,12 @@ pub(crate) struct Horizon {
     pub(crate) xref: Vec<State>,
     /// Initial state (the first knot is fixed to it).
     pub(crate) x0: State,
+    /// Ground normal under each foot (planning frame, unit): the axis of its friction cone when
+    /// `ps.local_cones` is on. Default z.
+    pub(crate) foot_normal: [Vector3<f64>; N_LEGS],
+    /// Each foot's own ground where it is not the plane z = 0 (a point on it and its normal,
+    /// planning frame): the swing lands on it. Default none.
+    pub(crate) foot_ground: [Option<(Vector3<f64>, Vector3<f64>)>; N_LEGS],
 }
 
 impl Horizon {
@@ -55,7 +61,19 @@ impl Horizon {
             target: vec![[Vector3::zeros(); N_LEGS]; n],
             xref: vec![State::zeros(); n],
             x0: State::zeros(),
+            foot_normal: [Vector3::z(); N_LEGS],
+            foot_ground: [None; N_LEGS],
         }
+    }
+
+    /// The cone axes of foot `leg`: rows `[n; t₁; t₂]` with `t₁ = ŷ × n` normalised (the x axis
+    /// for `n = z`) and `t₂ = n × t₁`.
+    pub(crate) fn cone_axes(&self, leg: usize) -> nalgebra::Matrix3<f64> {
+        let n = self.foot_normal[leg];
+        let t1 = Vector3::y().cross(&n);
+        let t1 = if t1.norm() > 1e-9 { t1.normalize() } else { Vector3::x() };
+        let t2 = n.cross(&t1);
+        nalgebra::Matrix3::from_rows(&[n.transpose(), t1.transpose(), t2.transpose()])
     }
 
     /// Moves the horizon onto a slope of `slope_rad` (rad, [0, π]): gravity `g_S(θ)` of the
@@ -83,10 +101,17 @@ impl Horizon {
         let rf = self.ps.reference;
         let v = rf.speed;
         let shift = rf.lean_shift(self.model.slope(), &p);
+        let grounds = self.foot_ground;
         let landing = |leg: usize, t_td: f64| -> Vector3<f64> {
             let tc = t_td + 0.5 * g.stance_duration(leg) - t0;
             let lh = p.hip_offset[leg];
-            Vector3::new(p0.x + v * tc + lh.x + shift, p0.y + lh.y, 0.0)
+            let (x, y) = (p0.x + v * tc + lh.x + shift, p0.y + lh.y);
+            // on the foot's own ground where it has one (a foot on another facet), else z = 0
+            let z = match grounds[leg] {
+                Some((q, n)) if n.z > 0.1 => q.z - (n.x * (x - q.x) + n.y * (y - q.y)) / n.z,
+                _ => 0.0,
+            };
+            Vector3::new(x, y, z)
         };
         for leg in 0..N_LEGS {
             let foot0 = foot_position(&p, x0, leg);

@@ -124,7 +124,7 @@ pub mod transcription;
 
 pub use error::CollocError;
 pub use gait::GaitSchedule;
-pub use mpc::Mpc;
+pub use mpc::{FootGround, Mpc};
 pub use plan::{Plan, PlanReport, PlanSample, ScpStatus};
 pub use planner::Planner;
 pub use settings::{Formulation, MpcSettings, ProblemSettings, Reference, ScpSettings, Weights};

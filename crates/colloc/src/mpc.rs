@@ -8,6 +8,10 @@ use crate::settings::{MpcSettings, ScpSettings};
 use hrom::{Model, State};
 use std::time::Instant;
 
+/// A foot's own ground, where it is not the planning plane: a point on it and its unit normal
+/// (planning frame, m).
+pub type FootGround = Option<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>;
+
 /// Receding-horizon planner for the closed loop.
 ///
 /// `new` allocates everything (transcription buffers, two plans) and builds the QP structures of
@@ -75,6 +79,42 @@ impl Mpc {
     /// the previous plan. Errors (and keeps the old slope) for an angle outside [0, π].
     pub fn set_slope(&mut self, slope_rad: f64) -> Result<(), CollocError> {
         self.scp.hz.set_slope(slope_rad)
+    }
+
+    /// The ground normal under each foot in the planning frame (unit vectors, legs FR, FL, HR,
+    /// HL) — the axes of the feet's friction cones from the next tick on when
+    /// `ProblemSettings::local_cones` is on (ignored otherwise). Values only. Errors, keeping the
+    /// old normals, for a non-finite or zero vector.
+    pub fn set_foot_normals(
+        &mut self,
+        normals: &[nalgebra::Vector3<f64>; hrom::N_LEGS],
+    ) -> Result<(), CollocError> {
+        let mut unit = [nalgebra::Vector3::z(); hrom::N_LEGS];
+        for (leg, (u, n)) in unit.iter_mut().zip(normals).enumerate() {
+            let len = n.norm();
+            if !len.is_finite() || len < 1e-9 {
+                return Err(CollocError::NonFinite { field: "foot normal", index: leg });
+            }
+            *u = n / len;
+        }
+        self.scp.hz.foot_normal = unit;
+        Ok(())
+    }
+
+    /// Each foot's own ground (a point on it and its normal, planning frame), where it is not
+    /// the planning frame's plane z = 0: the foot's next landing is put on it (`None`: on z = 0).
+    /// A foot that has stepped onto another facet then lands on that facet, not below it. Values
+    /// only; a non-finite entry errors and keeps the old grounds.
+    pub fn set_foot_grounds(&mut self, grounds: &[FootGround; hrom::N_LEGS]) -> Result<(), CollocError> {
+        for (leg, g) in grounds.iter().enumerate() {
+            if let Some((q, n)) = g {
+                if !q.iter().chain(n.iter()).all(|v| v.is_finite()) {
+                    return Err(CollocError::NonFinite { field: "foot ground", index: leg });
+                }
+            }
+        }
+        self.scp.hz.foot_ground = *grounds;
+        Ok(())
     }
 
     /// The slope the MPC plans on (rad).

@@ -90,6 +90,10 @@ impl Reference {
         if self.lean == 0.0 {
             return 0.0;
         }
+        if slope_rad < 0.0 {
+            // walking down: the COM's gravity line meets the ground ahead, the mirror image
+            return -self.lean_shift(-slope_rad, params);
+        }
         let hip = self.height + params.hip_offset[0].z;
         let reach = Self::LEAN_REACH * params.limits.r[1];
         let limit = Self::MAX_LEAN_SHIFT.min((reach * reach - hip * hip).max(0.0).sqrt());
@@ -259,6 +263,12 @@ pub struct ProblemSettings {
     /// Transcription: [`Formulation::Full`] (default, the paper's) or [`Formulation::Torso`]
     /// (legs condensed out), with the settings of that transcription.
     pub formulation: Formulation,
+    /// Each foot's friction cone about its own ground normal ([`crate::Mpc::set_foot_normals`])
+    /// instead of the planning frame's z: the cone rows get a dense 3×3 block per foot and knot
+    /// (a different QP structure; with every normal along z the plan is the same up to the
+    /// factorisation's round-off). For footholds on two facets (a flat approach meeting a slope).
+    /// Default false.
+    pub local_cones: bool,
 }
 
 impl Default for ProblemSettings {
@@ -274,6 +284,7 @@ impl Default for ProblemSettings {
             reference: Reference::default(),
             weights: Weights::default(),
             formulation: Formulation::Full,
+            local_cones: false,
         }
     }
 }

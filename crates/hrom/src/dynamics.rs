@@ -34,11 +34,11 @@ pub struct Model {
 }
 
 impl Model {
-    /// A validated model on a slope of `slope_rad` (rad, allowed [0, π]: 0 flat, π/2 a wall,
-    /// beyond an overhang).
+    /// A validated model on a slope of `slope_rad` (rad, allowed [−π, π]: 0 flat, π/2 a wall,
+    /// beyond an overhang; negative: walking down a slope).
     pub fn new(params: Params, slope_rad: f64) -> Result<Self, HromError> {
         params.validate()?;
-        check_range("slope", slope_rad, 0.0, core::f64::consts::PI)?;
+        check_range("slope", slope_rad, -core::f64::consts::PI, core::f64::consts::PI)?;
         Ok(Self {
             params,
             slope: slope_rad,
@@ -252,7 +252,8 @@ mod tests {
     #[test]
     fn bad_slope_and_params_are_errors() {
         assert!(Model::new(Params::husky(), f64::NAN).is_err());
-        assert!(Model::new(Params::husky(), -0.1).is_err());
+        assert!(Model::new(Params::husky(), -3.2).is_err());
+        assert!(Model::new(Params::husky(), -0.1).is_ok());
         assert!(Model::new(Params::husky(), 4.0).is_err());
     }
 }

@@ -10,13 +10,17 @@
 //!    last `trust_ramp` of each stance, as MIT's filter does) and gated per foot;
 //! 4. the filter's velocity correction turned into the attitude's tilt correction;
 //! 5. the ground plane ([`crate::plane`]) refitted through the trusted stance footholds, the
-//!    slope frame Ŝ rebuilt on it and the filter's axes turned with it.
+//!    slope frame Ŝ rebuilt on it and the filter's axes turned with it. Ŝ's x is the walking
+//!    direction: while the plane settles, the body's x on the plane; from then on carried along
+//!    with the plane's turn (the smallest rotation taking the old normal to the new one), so the
+//!    heading of a flat approach becomes "up" on a wall, and an overhang's "up" stays up.
 //!
 //! Start-up: the first `calibration_s` of frames must come from the robot at rest (held or
 //! standing): their mean specific force levels the attitude and their mean rate is the gyro
 //! bias. From then on the estimator runs; [`Estimate::ready`] says when the plane's level prior
 //! has faded (the controller should not walk before).
 #![allow(non_snake_case)]
+#![allow(clippy::needless_range_loop)] // legs index parallel arrays
 
 use crate::attitude::{AttitudeFilter, AttitudeSettings};
 use crate::error::{check_range, OnboardError};
@@ -49,6 +53,16 @@ pub struct EstimatorSettings {
     pub trust_ramp: f64,
     /// Length of the calibration at rest at start-up (s). Default 0.2.
     pub calibration_s: f64,
+    /// Each foot's own ground ([`Estimate::foot_normals`], [`Estimate::foot_grounds`]) from its
+    /// last two footholds, for footholds on two facets (a flat approach meeting a slope). Off by
+    /// default: measured, it lowers the slip of a flat → 30° transition from 43 to 26 mm (with
+    /// `plane.memory_s = 0.3`), but on the 135° overhang, where stance feet slide and hover,
+    /// false local grounds make the robot fall (README, Terrain). `configs/terrain.toml`.
+    pub local_grounds: bool,
+    /// A foot's own ground departs from the plane when the slope between its last two footholds
+    /// differs from the plane by more than this (deg; the footholds' noise, ≈ 1 mm over a 75 mm
+    /// stride, is worth 0.8°). Default 15.
+    pub local_normal_deg: f64,
     /// Joint rates of a standing leg from the body's estimated motion (its contact point does not
     /// move: `q̇ = −J_c⁻¹ (Rᵀ v̂ + ω × l_c)`) instead of the differentiated encoders, whose rates
     /// lag a touchdown by 10–30 ms. Measured at 90°: the leg controller's stance damping on the
@@ -66,6 +80,8 @@ impl Default for EstimatorSettings {
             frame_limits: FrameLimits::default(),
             trust_ramp: 0.2,
             calibration_s: 0.2,
+            local_grounds: false,
+            local_normal_deg: 15.0,
             stance_rates_from_body: false,
         }
     }
@@ -84,7 +100,8 @@ impl EstimatorSettings {
         check_range("estimation.frame_limits.joint_range", l.joint_range, 0.1, 100.0)?;
         check_range("estimation.frame_limits.joint_rate_range", l.joint_rate_range, 0.1, 1e5)?;
         check_range("estimation.trust_ramp", self.trust_ramp, 0.0, 0.5)?;
-        check_range("estimation.calibration_s", self.calibration_s, 1e-3, 60.0)
+        check_range("estimation.calibration_s", self.calibration_s, 1e-3, 60.0)?;
+        check_range("estimation.local_normal_deg", self.local_normal_deg, 0.0, 90.0)
     }
 }
 
@@ -100,10 +117,11 @@ pub struct Estimate {
     /// HROM state in Ŝ (ground plane z = 0 through the foot-ball centres): legs from the
     /// encoders, attitude `R_Ŝb`, position, body rate, velocity.
     pub x: State,
-    /// Slope θ̂ of the plane along Ŝ's x axis, for the planner's `g_S(θ̂)` (rad, [0, π]).
+    /// Slope θ̂ of the plane along Ŝ's x axis (the walking direction), for the planner's
+    /// `g_S(θ̂)` (rad, (−π, π]: negative walking down).
     pub slope: f64,
-    /// Gravity in Ŝ (m/s²) — the full vector (its y part is nonzero only on near-level ground,
-    /// where Ŝ's x follows the heading rather than the steepest line).
+    /// Gravity in Ŝ (m/s²) — the full vector (its y part is nonzero when the heading is not the
+    /// plane's steepest line).
     pub gravity: Vector3<f64>,
     /// Axes of Ŝ in O (columns x̂, ŷ, n̂).
     pub slope_axes: Matrix3<f64>,
@@ -122,6 +140,14 @@ pub struct Estimate {
     /// The body filter's foot positions (foot-ball centres) in O (m): the footholds of the
     /// standing feet, the kinematic feet of the others.
     pub feet_o: [Vector3<f64>; N_LEGS],
+    /// The ground normal under each foot, Ŝ frame (unit): the plane's normal, or — with
+    /// `local_grounds`, where the foot's last two footholds say the ground rises or falls more
+    /// than `local_normal_deg` against the plane (a foot that stepped onto another facet) — the
+    /// normal of the ground between them, level sideways with the plane.
+    pub foot_normals: [Vector3<f64>; N_LEGS],
+    /// Each foot's own ground where it departs from the plane (the same test as
+    /// `foot_normals`): its last foothold and that normal, Ŝ frame. `None`: the plane.
+    pub foot_grounds: [Option<(Vector3<f64>, Vector3<f64>)>; N_LEGS],
     /// Gyro bias estimate (rad/s, body).
     pub gyro_bias: Vector3<f64>,
     /// Joint angles as used (the encoders'), flat (rad).
@@ -147,6 +173,8 @@ impl Default for Estimate {
             trust: [0.0; N_LEGS],
             contact: [false; N_LEGS],
             feet_o: [Vector3::zeros(); N_LEGS],
+            foot_normals: [Vector3::z(); N_LEGS],
+            foot_grounds: [None; N_LEGS],
             gyro_bias: Vector3::zeros(),
             joint_q: [0.0; N_JOINTS],
             joint_qd: [0.0; N_JOINTS],
@@ -168,6 +196,13 @@ struct Running {
     plane: GroundPlane,
     /// Axes A of the filter = Ŝ axes in O.
     axes: Matrix3<f64>,
+    /// The walking direction (O frame, unit, in the plane): the body's x on the ground while
+    /// the plane settles, then carried along as the ground turns (module docs).
+    heading: Vector3<f64>,
+    /// Each foot's last two footholds (O frame): the newest first.
+    footholds: [[Option<Vector3<f64>>; 2]; N_LEGS],
+    /// Whether each foot was standing at the last step (a new stance starts when it was not).
+    standing: [bool; N_LEGS],
 }
 
 /// The estimator. Sized once in [`Estimator::new`]; a step allocates nothing.
@@ -360,10 +395,46 @@ impl Estimator {
                 run.plane.add(&(axes * run.kf.foot(leg)), trust[leg] * dt);
             }
         }
+        let n_old = *run.plane.normal();
         run.plane.refit(&(axes * run.kf.position()));
-        let new_axes = run.plane.slope_axes(&Vector3::x());
+        let n_new = *run.plane.normal();
+        if run.plane.settled() {
+            // carried along as the ground turns: a flat approach's heading becomes a wall's "up"
+            run.heading = crate::attitude::shortest_arc(&n_old, &n_new) * run.heading;
+        } else {
+            let body_x = r_ob * Vector3::x();
+            let on_plane = body_x - n_new * n_new.dot(&body_x);
+            if on_plane.norm() > 1e-6 {
+                run.heading = on_plane.normalize();
+            }
+        }
+        let new_axes = run.plane.slope_axes(&run.heading);
         run.kf.rotate(&(new_axes.transpose() * axes));
         run.axes = new_axes;
+        // footholds of new stances, and each foot's own ground normal
+        let cos_local = libm::cos(self.settings.local_normal_deg.to_radians());
+        for leg in 0..N_LEGS {
+            if accepted[leg] && !run.standing[leg] {
+                run.footholds[leg] = [Some(new_axes * run.kf.foot(leg)), run.footholds[leg][0]];
+            }
+            run.standing[leg] = accepted[leg];
+            let mut normal = Vector3::z();
+            let mut ground = None;
+            if let ([Some(last), Some(prev)], true) = (run.footholds[leg], self.settings.local_grounds) {
+                let d = new_axes.transpose() * (last - prev);
+                let n = d.cross(&Vector3::y());
+                if d.norm() > 0.03 && n.norm() > 1e-9 {
+                    let n = if n.z < 0.0 { -n.normalize() } else { n.normalize() };
+                    if n.z < cos_local {
+                        normal = n;
+                        let offset = Vector3::new(0.0, 0.0, run.plane.offset());
+                        ground = Some((new_axes.transpose() * last - offset, n));
+                    }
+                }
+            }
+            self.est.foot_normals[leg] = normal;
+            self.est.foot_grounds[leg] = ground;
+        }
         self.fill(frame.t, &qh, &qhd, &gyro, trust);
         self.est.contact = accepted;
         Ok(&self.est)
@@ -380,10 +451,20 @@ impl Estimator {
             plane.add(f, 1e-3);
         }
         plane.refit(&Vector3::zeros());
-        let axes = plane.slope_axes(&Vector3::x());
+        let body_x = r * Vector3::x();
+        let n = *plane.normal();
+        let on_plane = body_x - n * n.dot(&body_x);
+        let heading = if on_plane.norm() > 1e-6 { on_plane.normalize() } else { Vector3::x() };
+        let axes = plane.slope_axes(&heading);
         let feet_a = feet.map(|f| axes.transpose() * f);
-        self.run =
-            Some(Running { kf: BodyKf::new(self.settings.kf, &Vector3::zeros(), &feet_a), plane, axes });
+        self.run = Some(Running {
+            kf: BodyKf::new(self.settings.kf, &Vector3::zeros(), &feet_a),
+            plane,
+            axes,
+            heading,
+            footholds: [[None; 2]; N_LEGS],
+            standing: [false; N_LEGS],
+        });
     }
 
     /// Writes the estimate from the current filter states.
@@ -422,7 +503,7 @@ impl Estimator {
         e.position_o = p_o;
         e.velocity_o = v_o;
         e.gravity = axes.transpose() * g_o;
-        e.slope = libm::atan2(-e.gravity.x, -e.gravity.z).clamp(0.0, core::f64::consts::PI);
+        e.slope = libm::atan2(-e.gravity.x, -e.gravity.z);
         let p_s = axes.transpose() * p_o - Vector3::new(0.0, 0.0, d);
         e.height = p_s.z;
         let x = &mut e.x;

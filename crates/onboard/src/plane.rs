@@ -13,10 +13,14 @@
 //! the normal away from vertical, with `w₀(t) = prior_weight · exp(−t / prior_s)`. Once the
 //! robot has stood a few `prior_s` on its four feet, the footholds decide.
 //!
-//! **Ŝ.** z along `n̂`, x up the plane's steepest line (`e_z` projected on the plane); on ground
-//! within `heading_blend_deg` of level, where the steepest line is not defined (noise turns it
-//! at will), x blends into O's x axis projected on the plane (the heading at start-up), so the
-//! walking direction on flat ground stays put. θ̂ = angle(n̂, e_z) ∈ [0, π].
+//! **Ŝ.** z along `n̂`, x the walking direction (a heading the estimator keeps, projected on
+//! the plane), y = z × x. Facing up a slope, x is its steepest line; on level ground, where
+//! the steepest line is not defined (noise would turn it at will), it stays the heading; and
+//! walking down, x points down the slope and the slope along x is negative. The plane's own
+//! angle θ̂ = angle(n̂, e_z) ∈ [0, π] is [`GroundPlane::slope`]; the planner's signed slope
+//! along x comes from gravity in Ŝ ([`crate::Estimate::slope`]). (Yaw is integrated: the
+//! calibrated gyro drifts by ≈ 3.5e-4 rad/s, 0.6° over 30 s, which turns x off the steepest
+//! line by as much — gravity's sideways share in Ŝ is then `g sin θ` times that.)
 use crate::error::{check_range, OnboardError};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -33,13 +37,11 @@ pub struct PlaneSettings {
     pub prior_weight: f64,
     /// Decay time of the level prior (s). Default 0.02.
     pub prior_s: f64,
-    /// Below this slope the x axis of Ŝ blends into the start-up heading (deg). Default 3.
-    pub heading_blend_deg: f64,
 }
 
 impl Default for PlaneSettings {
     fn default() -> Self {
-        Self { memory_s: 1.0, prior_weight: 0.1, prior_s: 0.02, heading_blend_deg: 3.0 }
+        Self { memory_s: 1.0, prior_weight: 0.1, prior_s: 0.02 }
     }
 }
 
@@ -48,8 +50,7 @@ impl PlaneSettings {
     pub fn validate(&self) -> Result<(), OnboardError> {
         check_range("estimation.plane.memory_s", self.memory_s, 1e-3, 1e3)?;
         check_range("estimation.plane.prior_weight", self.prior_weight, 0.0, 1e6)?;
-        check_range("estimation.plane.prior_s", self.prior_s, 1e-4, 1e3)?;
-        check_range("estimation.plane.heading_blend_deg", self.heading_blend_deg, 0.0, 45.0)
+        check_range("estimation.plane.prior_s", self.prior_s, 1e-4, 1e3)
     }
 }
 
@@ -155,18 +156,13 @@ impl GroundPlane {
         self.d = self.n.dot(&mu);
     }
 
-    /// Axes of Ŝ in O (columns x̂, ŷ, n̂): x up the steepest line, blended into `heading` (a
-    /// horizontal unit vector, O frame) near level (module docs).
+    /// Axes of Ŝ in O (columns x̂, ŷ, n̂): x the walking direction `heading` (a horizontal unit
+    /// vector, O frame) projected on the plane (module docs).
     pub fn slope_axes(&self, heading: &Vector3<f64>) -> Matrix3<f64> {
         let n = self.n;
-        let up = Vector3::z() - n * n.z; // |up| = sin θ̂
-        let hp = heading - n * n.dot(heading);
-        let sb = libm::sin(self.s.heading_blend_deg.to_radians());
-        let blend = (sb - up.norm()).max(0.0);
-        let hn = hp.norm();
-        let mut x = up + if hn > 1e-9 { hp * (blend / hn) } else { hp };
+        let mut x = heading - n * n.dot(heading);
         if x.norm() < 1e-9 {
-            // upside-down ceiling with the heading along the normal: any in-plane axis
+            // a ceiling seen straight up along the heading: any in-plane axis
             x = n.cross(&Vector3::y());
         }
         let x = x.normalize();
@@ -225,8 +221,10 @@ mod tests {
         }
         assert!((g.slope() - th).abs() < 1e-6, "θ̂ = {}", g.slope().to_degrees());
         assert!((g.height(&Vector3::zeros()) - 0.3).abs() < 1e-9);
-        let axes = g.slope_axes(&Vector3::x());
+        // the walking direction given up the overhang (O's x projected on it points down it)
+        let axes = g.slope_axes(&along);
         assert!((axes.column(0) - along).norm() < 1e-6);
+        assert!((g.slope_axes(&Vector3::x()).column(0) + along).norm() < 1e-6);
     }
 
     /// On level ground Ŝ's x is the heading, not the (undefined) steepest line.

@@ -125,7 +125,8 @@ impl Default for InitialPose {
 pub struct PlantConfig {
     /// Mass budget. Default `husky` (6.32 kg); `husky_hardware` is 7.6 kg.
     pub robot: Robot,
-    /// Slope angle θ (deg, user interface unit; radians inside). Range [0, 180]. Default 0.
+    /// Slope angle θ (deg, user interface unit; radians inside) of the plant frame: the slope, or
+    /// a terrain's first segment. Range [−180, 180]. Default 0.
     pub slope_deg: f64,
     /// Coulomb friction coefficient between feet and slope (–). Both colliders carry μ with the
     /// `Min` combine rule, so μ is the coefficient in effect. Default 1.0.
@@ -215,7 +216,7 @@ impl PlantConfig {
 
     /// Checks every field; the error names the first bad one, its value and the allowed range.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_range("slope_deg", self.slope_deg, 0.0, 180.0, "[0, 180] deg")?;
+        check_range("slope_deg", self.slope_deg, -180.0, 180.0, "[-180, 180] deg")?;
         check_range("mu", self.mu, 0.0, 10.0, "[0, 10]")?;
         check_range("gravity", self.gravity, 0.0, 100.0, "[0, 100] m/s²")?;
         check_range("dt", self.dt, 1e-5, 1e-2, "[1e-5, 1e-2] s")?;
@@ -265,6 +266,7 @@ mod tests {
     #[test]
     fn bad_values_name_the_field() {
         let c = PlantConfig { slope_deg: 200.0, ..Default::default() };
+        assert!(PlantConfig { slope_deg: -30.0, ..Default::default() }.validate().is_ok());
         let e = c.validate().unwrap_err();
         assert!(matches!(e, SimError::Config { field: "slope_deg", .. }), "{e}");
         assert!(e.to_string().contains("slope_deg") && e.to_string().contains("200"));

@@ -35,6 +35,18 @@ pub enum SimError {
         /// Why the mapping failed.
         reason: &'static str,
     },
+    /// A terrain segment is out of range, or the profile folds back or crosses itself.
+    #[error("terrain segment {segment}: `{field}` = {value} is not allowed: {range}")]
+    Terrain {
+        /// Segment index (0 = the first).
+        segment: usize,
+        /// `angle_deg`, `length_m` or `segments`.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What is allowed.
+        range: &'static str,
+    },
     /// An error of the model crate.
     #[error(transparent)]
     Hrom(#[from] HromError),

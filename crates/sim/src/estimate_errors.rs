@@ -89,15 +89,17 @@ impl EstimateErrors {
         }
     }
 
-    /// Adds one step: the estimate `e` after the frame of the true state `m`.
-    pub fn update(&mut self, e: &Estimate, m: &Measurement) {
+    /// Adds one step: the estimate `e` after the frame of the true state `m`, on a surface whose
+    /// slope under the COM is `slope` (rad; the plane's angle, unsigned).
+    pub fn update(&mut self, e: &Estimate, m: &Measurement, slope: f64) {
+        self.slope = slope;
         let v_true = self.r_os * m.velocity;
         let p_true = self.r_os * (m.position - self.p0);
         let r_ob_true = self.r_os * m.rotation;
         let up_true = r_ob_true.transpose() * Vector3::z();
         let up_est = e.rotation_o.transpose() * Vector3::z();
         let att = libm::acos(up_true.dot(&up_est).clamp(-1.0, 1.0));
-        let h_true = m.position.z - self.foot_radius;
+        let h_true = m.height - self.foot_radius;
         let slope_est = libm::acos(e.slope_axes[(2, 2)].clamp(-1.0, 1.0));
         let s = StepErrors {
             t: m.t,
@@ -181,7 +183,8 @@ mod tests {
             slope_axes: Matrix3::from_columns(&[Vector3::zeros(), Vector3::zeros(), n]),
             ..Default::default()
         };
-        err.update(&e, &m);
+        m.height = m.position.z;
+        err.update(&e, &m, th);
         let s = err.last;
         assert!(
             s.velocity < 1e-12 && s.height.abs() < 1e-12 && s.attitude < 1e-7 && s.position < 1e-12,

@@ -43,6 +43,7 @@ pub mod plant;
 pub mod projection;
 pub mod sensors;
 pub mod slope;
+pub mod terrain;
 
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
 pub use error::SimError;
@@ -52,3 +53,4 @@ pub use metrics::{cone_use, Metrics, StanceRecord, CONE_LIMIT};
 pub use plant::{control_on_truth, standing_reference};
 pub use plant::{BodyPose, FootState, LegJoints, Measurement, Plant, PlantInput};
 pub use sensors::{SensorConfig, SensorModel};
+pub use terrain::{Facet, Locus, Terrain, TerrainConfig};

@@ -20,12 +20,16 @@ pub struct FootState {
     /// Contact force the ground applied on the foot during the last step, S frame (N), from the
     /// solver's impulses / dt.
     pub force: Vector3<f64>,
-    /// Normal component `f_n = force · z` (N; ≥ 0 from the solver).
+    /// Normal of the terrain segment under the foot, S frame (z of S on a single slope).
+    pub surface_normal: Vector3<f64>,
+    /// Normal component `f_n = force · n` (N; ≥ 0 from the solver).
     pub normal_force: f64,
-    /// Tangential component `(f_x, f_y, 0)` in S (N).
+    /// Tangential component `force − n f_n` in S (N): `(f_x, f_y, 0)` on a single slope.
     pub tangential_force: Vector3<f64>,
     /// Whether the solver applied a positive normal impulse on the foot in the last step.
     pub contact: bool,
+    /// Terrain segment under the foot.
+    pub segment: usize,
 }
 
 impl Default for FootState {
@@ -35,19 +39,37 @@ impl Default for FootState {
             velocity: Vector3::zeros(),
             contact_point: Vector3::zeros(),
             force: Vector3::zeros(),
+            surface_normal: Vector3::z(),
             normal_force: 0.0,
             tangential_force: Vector3::zeros(),
             contact: false,
+            segment: 0,
         }
     }
 }
 
 impl FootState {
-    /// Sets the contact force and its normal and tangential components.
-    pub fn set_force(&mut self, f: Vector3<f64>) {
+    /// Sets the contact force and its components along and across the surface normal `n` (unit,
+    /// S frame). For `n = e_z` the arithmetic is exactly `(f_z, (f_x, f_y, 0))`.
+    pub fn set_force(&mut self, f: Vector3<f64>, n: &Vector3<f64>) {
         self.force = f;
-        self.normal_force = f.z;
-        self.tangential_force = Vector3::new(f.x, f.y, 0.0);
+        self.surface_normal = *n;
+        if *n == Vector3::z() {
+            self.normal_force = f.z;
+            self.tangential_force = Vector3::new(f.x, f.y, 0.0);
+        } else {
+            self.normal_force = f.dot(n);
+            self.tangential_force = f - n * self.normal_force;
+        }
+    }
+
+    /// Friction-cone use `‖f_t‖ / (μ f_n)` of this foot's force on its local surface, or `None`
+    /// for a light contact (`f_n` below [`crate::metrics::MIN_NORMAL_FORCE`]) or `μ ≤ 0`.
+    pub fn cone_use(&self, mu: f64) -> Option<f64> {
+        let t = &self.tangential_force;
+        let f_t = if t.z == 0.0 { t.x.hypot(t.y) } else { t.norm() };
+        (self.normal_force >= crate::metrics::MIN_NORMAL_FORCE && mu > 0.0)
+            .then(|| f_t / (mu * self.normal_force))
     }
 }
 
@@ -73,6 +95,14 @@ pub struct Measurement {
     pub feet: [FootState; N_LEGS],
     /// Whether the torso box touched the ground in the last step (a fall).
     pub torso_contact: bool,
+    /// Terrain segment under the torso COM.
+    pub segment: usize,
+    /// Arc length of the COM's projection along the terrain profile (m): `x` of S on a single
+    /// slope.
+    pub arc_length: f64,
+    /// Height of the COM above the surface under it, along its normal (m): `z` of S on a single
+    /// slope.
+    pub height: f64,
 }
 
 impl Default for Measurement {
@@ -87,6 +117,9 @@ impl Default for Measurement {
             qd: [Vector3::zeros(); N_LEGS],
             feet: [FootState::default(); N_LEGS],
             torso_contact: false,
+            segment: 0,
+            arc_length: 0.0,
+            height: 0.0,
         }
     }
 }

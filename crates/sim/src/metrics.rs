@@ -37,12 +37,30 @@ pub struct StanceRecord {
     pub final_slip: f64,
     /// Peak friction-cone use during the stance (–), over loaded samples only.
     pub peak_cone_use: f64,
+    /// Terrain segment of the touchdown.
+    pub segment: usize,
+}
+
+/// What a run did on one terrain segment (the COM over it, or a foot on it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SegmentStats {
+    /// Steps with the COM over the segment (–).
+    pub steps: u64,
+    /// Sum of the thrust magnitude over those steps (N).
+    pub thrust_sum: f64,
+    /// Loaded contact samples of feet on the segment (–).
+    pub loaded: u64,
+    /// Of those, at the friction limit (–).
+    pub at_limit: u64,
+    /// Largest slip of a stance that touched down on the segment (m).
+    pub max_slip: f64,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
 struct OpenStance {
     t_start: f64,
     t_last: f64,
+    segment: usize,
     touchdown: Vector3<f64>,
     max_slip: f64,
     last_slip: f64,
@@ -69,6 +87,8 @@ pub struct Metrics {
     pub peak_torque: [Vector3<f64>; N_LEGS],
     /// Peak thrust magnitude (N).
     pub peak_thrust: f64,
+    /// Per terrain segment (one entry on a single slope; grows as the robot reaches segments).
+    pub segments: Vec<SegmentStats>,
     /// Cone use of every loaded sample of a foot in contact (f_n ≥ [`MIN_NORMAL_FORCE`]), in
     /// order (for quantiles).
     pub cone_samples: Vec<f64>,
@@ -92,6 +112,7 @@ impl Metrics {
             cone_violations: 0,
             peak_torque: [Vector3::zeros(); N_LEGS],
             peak_thrust: 0.0,
+            segments: vec![SegmentStats::default()],
             cone_samples: Vec::with_capacity(1 << 16),
             at_limit: [0; 2],
             thrust_sum: 0.0,
@@ -107,11 +128,14 @@ impl Metrics {
         let thrust = applied.thrust.norm();
         self.thrust_sum += thrust;
         self.peak_thrust = self.peak_thrust.max(thrust);
+        let seg = self.segment(m.segment);
+        seg.steps += 1;
+        seg.thrust_sum += thrust;
         for leg in 0..N_LEGS {
             self.peak_torque[leg] =
                 self.peak_torque[leg].zip_map(&applied.torque[leg], |a, b| a.max(b.abs()));
             let foot = &m.feet[leg];
-            let cu = cone_use(&foot.force, self.mu);
+            let cu = foot.cone_use(self.mu);
             if let Some(c) = cu {
                 self.peak_cone_use[leg] = self.peak_cone_use[leg].max(c);
                 if c > 1.0 + 1e-9 {
@@ -121,17 +145,24 @@ impl Metrics {
             if foot.contact {
                 if let Some(c) = cu {
                     self.cone_samples.push(c);
+                    let seg = self.segment(foot.segment);
+                    seg.loaded += 1;
                     if c >= CONE_LIMIT {
+                        seg.at_limit += 1;
                         self.at_limit[usize::from(planned_stance[leg])] += 1;
                     }
                 }
                 let s = self.open[leg].get_or_insert(OpenStance {
                     t_start: m.t,
+                    segment: foot.segment,
                     touchdown: foot.position,
                     ..Default::default()
                 });
+                // displacement along the local surface (x, y of S on a single slope)
                 let dp = foot.position - s.touchdown;
-                s.last_slip = dp.x.hypot(dp.y);
+                let n = &foot.surface_normal;
+                s.last_slip =
+                    if *n == Vector3::z() { dp.x.hypot(dp.y) } else { (dp - n * n.dot(&dp)).norm() };
                 s.max_slip = s.max_slip.max(s.last_slip);
                 s.peak_cone_use = s.peak_cone_use.max(cu.unwrap_or(0.0));
                 s.t_last = m.t;
@@ -147,7 +178,16 @@ impl Metrics {
         }
     }
 
+    fn segment(&mut self, k: usize) -> &mut SegmentStats {
+        if self.segments.len() <= k {
+            self.segments.resize(k + 1, SegmentStats::default());
+        }
+        &mut self.segments[k]
+    }
+
     fn close(&mut self, leg: usize, s: &OpenStance) {
+        let seg = self.segment(s.segment);
+        seg.max_slip = seg.max_slip.max(s.max_slip);
         self.stances.push(StanceRecord {
             leg,
             t_start: s.t_start,
@@ -155,6 +195,7 @@ impl Metrics {
             max_slip: s.max_slip,
             final_slip: s.last_slip,
             peak_cone_use: s.peak_cone_use,
+            segment: s.segment,
         });
     }
 

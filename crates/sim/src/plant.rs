@@ -34,6 +34,7 @@ use crate::error::{check_finite, SimError};
 pub use crate::measurement::{BodyPose, FootState, Measurement};
 use crate::noise::Gaussian;
 use crate::slope::{self, to_na, to_rp};
+use crate::terrain::Terrain;
 use hrom::kinematics::KneeLeg;
 use hrom::{Params, State, N_LEGS};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -121,7 +122,8 @@ pub struct Plant {
     world: rp::PhysicsWorld,
     torso: rp::RigidBodyHandle,
     torso_collider: rp::ColliderHandle,
-    ground: rp::ColliderHandle,
+    ground: Vec<rp::ColliderHandle>,
+    terrain: Terrain,
     legs: [LegBodies; N_LEGS],
     time: f64,
     steps: u64,
@@ -145,17 +147,33 @@ fn rod_inertia(m: f64, len: f64) -> rp::Vector {
 }
 
 impl Plant {
-    /// Builds the plant of `config`, standing in `config.initial` with zero velocity.
+    /// Builds the plant of `config` on the infinite slope of `config.slope_deg`, standing in
+    /// `config.initial` with zero velocity.
     ///
     /// Allocates the Rapier world (13 bodies, 6 colliders, one multibody); stepping it afterwards
     /// reuses Rapier's buffers.
     pub fn new(config: PlantConfig) -> Result<Self, SimError> {
+        let terrain = Terrain::single(config.slope_deg);
+        Self::with_terrain(config, terrain)
+    }
+
+    /// Builds the plant of `config` on `terrain` ([`crate::terrain`]): the plant frame is the
+    /// first segment's (its angle must be `config.slope_deg`), the robot starts on it.
+    pub fn with_terrain(config: PlantConfig, terrain: Terrain) -> Result<Self, SimError> {
         config.validate()?;
+        if terrain.first_angle() != config.slope_rad() {
+            return Err(SimError::Terrain {
+                segment: 0,
+                field: "angle_deg",
+                value: terrain.first_angle().to_degrees(),
+                range: "the plant's slope_deg (the plant frame is the first segment's)",
+            });
+        }
         let params = config.params();
         let geom = KneeLeg::from_params(&params);
         let slope = config.slope_rad();
         let g_s = slope::gravity_s(config.gravity, slope);
-        let (mut world, ground) = slope::new_world(&config);
+        let (mut world, ground) = slope::new_world(&config, &terrain);
         let mu = config.mu;
 
         // Initial posture: every leg at the HROM coordinates of `initial.leg`, torso level, feet on
@@ -256,6 +274,7 @@ impl Plant {
             torso,
             torso_collider,
             ground,
+            terrain,
             legs,
             time: 0.0,
             steps: 0,
@@ -424,14 +443,18 @@ impl Plant {
             foot.velocity =
                 m.velocity + m.rotation * (m.omega.cross(&l) + self.geom.jacobian(&m.q[leg]) * m.qd[leg]);
             if with_contacts {
-                let (f, touching) = slope::contact_force(&self.world, self.ground, lb.foot, self.config.dt);
-                foot.set_force(f);
+                let (f, touching) = slope::contact_force(&self.world, &self.ground, lb.foot, self.config.dt);
+                foot.segment = self.terrain.locate(&foot.position).segment;
+                let n = self.terrain.facets()[foot.segment].normal;
+                foot.set_force(f, &n);
                 foot.contact = touching;
             }
         }
+        let here = self.terrain.locate(&m.position);
+        (m.segment, m.arc_length, m.height) = (here.segment, here.s, here.height);
         if with_contacts {
             m.torso_contact =
-                slope::contact_force(&self.world, self.ground, self.torso_collider, self.config.dt).1;
+                slope::contact_force(&self.world, &self.ground, self.torso_collider, self.config.dt).1;
         }
         m
     }
@@ -461,7 +484,8 @@ impl Plant {
             m.q[leg] += v3(n.joint_angle);
             m.qd[leg] += v3(n.joint_rate);
             let f = m.feet[leg].force + v3(n.force);
-            m.feet[leg].set_force(f);
+            let normal = m.feet[leg].surface_normal;
+            m.feet[leg].set_force(f, &normal);
         }
         m
     }
@@ -475,8 +499,19 @@ impl Plant {
     /// the noisy sensed state) projected to HROM, with the feet's ball centres — `foot_radius`
     /// above the slope when standing — on the planner's ground plane z = 0, i.e. the COM height
     /// lowered by the foot radius.
-    pub fn truth_estimate(&self, m: &Measurement, x: &mut State) -> Result<(), SimError> {
+    /// On a terrain the planner's frame is that of `facet` (typically the one under the COM):
+    /// the state is turned into it and measured from its start point
+    /// ([`crate::terrain::Facet::frame`]).
+    pub fn truth_estimate(&self, m: &Measurement, facet: usize, x: &mut State) -> Result<(), SimError> {
         m.hrom_state(&self.geom, x)?;
+        if !self.terrain.is_single() {
+            let f = &self.terrain.facets()[facet.min(self.terrain.facets().len() - 1)];
+            let r = f.frame();
+            let rt = r.transpose();
+            hrom::layout::set_rotation(x, &(rt * m.rotation));
+            hrom::layout::set_position(x, &(rt * (m.position - f.start)));
+            hrom::layout::set_velocity(x, &(rt * m.velocity));
+        }
         x[hrom::layout::P_B + 2] -= self.config.foot_radius;
         Ok(())
     }
@@ -535,9 +570,14 @@ impl Plant {
         self.config.dt
     }
 
-    /// Slope angle θ (rad).
+    /// Slope angle θ (rad) of the plant frame: the (first) segment's.
     pub fn slope(&self) -> f64 {
         self.slope
+    }
+
+    /// The terrain.
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
     }
 
     /// Gravity in S (m/s²).

@@ -48,7 +48,10 @@ pub fn to_na(v: rp::Vector) -> Vector3<f64> {
 /// contact softness from `cfg.contact_frequency` and `cfg.contact_damping_ratio`, per-point
 /// Coulomb friction, no contact clustering and no contact recycling (so every step's
 /// contact points and impulses are fresh and per foot).
-pub fn new_world(cfg: &PlantConfig) -> (rp::PhysicsWorld, rp::ColliderHandle) {
+pub fn new_world(
+    cfg: &PlantConfig,
+    terrain: &crate::terrain::Terrain,
+) -> (rp::PhysicsWorld, Vec<rp::ColliderHandle>) {
     let mut world = rp::PhysicsWorld::new();
     world.gravity = to_rp(&gravity_s(cfg.gravity, cfg.slope_rad()));
     let ip = &mut world.integration_parameters;
@@ -63,19 +66,33 @@ pub fn new_world(cfg: &PlantConfig) -> (rp::PhysicsWorld, rp::ColliderHandle) {
     };
     ip.contact_softness = ip.static_contact_softness;
     let ground = world.insert_body(rp::RigidBodyBuilder::fixed());
-    let collider = rp::ColliderBuilder::cuboid(GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, GROUND_HALF_THICKNESS)
-        .translation(rp::Vector::new(0.0, 0.0, -GROUND_HALF_THICKNESS))
-        .friction(cfg.mu)
-        .friction_combine_rule(rp::CoefficientCombineRule::Min)
-        .restitution(0.0)
-        .restitution_combine_rule(rp::CoefficientCombineRule::Min)
-        .collision_groups(rp::InteractionGroups::new(
-            GROUP_GROUND,
-            rp::Group::ALL,
-            rp::InteractionTestMode::And,
-        ));
-    let ground_collider = world.insert_collider(collider, Some(ground));
-    (world, ground_collider)
+    let material = |b: rp::ColliderBuilder| {
+        b.friction(cfg.mu)
+            .friction_combine_rule(rp::CoefficientCombineRule::Min)
+            .restitution(0.0)
+            .restitution_combine_rule(rp::CoefficientCombineRule::Min)
+            .collision_groups(rp::InteractionGroups::new(
+                GROUP_GROUND,
+                rp::Group::ALL,
+                rp::InteractionTestMode::And,
+            ))
+    };
+    let mut handles = Vec::new();
+    if terrain.is_single() {
+        let collider =
+            rp::ColliderBuilder::cuboid(GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, GROUND_HALF_THICKNESS)
+                .translation(rp::Vector::new(0.0, 0.0, -GROUND_HALF_THICKNESS));
+        handles.push(world.insert_collider(material(collider), Some(ground)));
+    } else {
+        for prism in terrain.prisms() {
+            let pts: Vec<rp::Vector> = prism.iter().map(to_rp).collect();
+            // eight corners of a non-degenerate prism always have a hull
+            if let Some(b) = rp::ColliderBuilder::convex_hull(&pts) {
+                handles.push(world.insert_collider(material(b), Some(ground)));
+            }
+        }
+    }
+    (world, handles)
 }
 
 /// A collider builder with the slope's contact material (friction μ with the `Min` rule, no
@@ -90,7 +107,7 @@ pub fn contact_material(builder: rp::ColliderBuilder, mu: f64) -> rp::ColliderBu
         .collision_groups(robot_groups())
 }
 
-/// Force (N, S frame) that `ground` applied on `other` during the last step, read from the solver's
+/// Force (N, S frame) that the `ground` colliders applied on `other` during the last step, read from the solver's
 /// contact impulses (normal and both friction directions, summed over the pair's contact points)
 /// divided by `dt`. Returns the force and whether any point carried a positive normal impulse.
 ///
@@ -98,6 +115,23 @@ pub fn contact_material(builder: rp::ColliderBuilder, mu: f64) -> rp::ColliderBu
 /// basis `t₁ = n₁.orthonormal_vector()`, `t₂ = n₁ × t₁`, a deterministic function of the normal;
 /// the impulses stored on the manifold points are in that basis and summed over the substeps.
 pub fn contact_force(
+    world: &rp::PhysicsWorld,
+    ground: &[rp::ColliderHandle],
+    other: rp::ColliderHandle,
+    dt: f64,
+) -> (Vector3<f64>, bool) {
+    let (mut f, mut touching) = (Vector3::zeros(), false);
+    for (i, &g) in ground.iter().enumerate() {
+        let (fi, ti) = pair_force(world, g, other, dt);
+        // one ground collider (a single slope): its force as it is, bit for bit
+        f = if i == 0 { fi } else { f + fi };
+        touching |= ti;
+    }
+    (f, touching)
+}
+
+/// [`contact_force`] of one ground collider.
+fn pair_force(
     world: &rp::PhysicsWorld,
     ground: rp::ColliderHandle,
     other: rp::ColliderHandle,

@@ -20,7 +20,7 @@ enum Body {
 /// contact force on it over the last 0.5 s (S frame, N).
 fn run(slope_deg: f64, body: Body) -> (f64, Vector3<f64>) {
     let cfg = PlantConfig { slope_deg, mu: 1.0, ..Default::default() };
-    let (mut world, ground) = slope::new_world(&cfg);
+    let (mut world, ground) = slope::new_world(&cfg, &sim::Terrain::single(cfg.slope_deg));
     let mut rb = rp::RigidBodyBuilder::dynamic()
         .translation(rp::Vector::new(0.0, 0.0, 0.05))
         .additional_mass(5.0)
@@ -39,7 +39,7 @@ fn run(slope_deg: f64, body: Body) -> (f64, Vector3<f64>) {
     for k in 0..steps {
         world.step();
         if k >= steps - 500 {
-            f_mean += contact_force(&world, ground, collider, cfg.dt).0 / 500.0;
+            f_mean += contact_force(&world, &ground, collider, cfg.dt).0 / 500.0;
         }
     }
     (world.bodies[handle].translation().x, f_mean)

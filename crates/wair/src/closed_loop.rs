@@ -69,7 +69,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         )?),
         None => None,
     };
-    let plant = Plant::new(scenario.plant_config())?;
+    let plant = Plant::with_terrain(scenario.plant_config(), scenario.terrain()?)?;
     let mut recorder = writer.map(|w| Recorder::new(w, &plant, scenario.mu));
     if let Some(r) = recorder.as_mut() {
         r.set_config(serde_json::to_string(scenario).unwrap_or_default());
@@ -157,18 +157,18 @@ fn simulate(
     let mut metrics = Metrics::new(sc.mu, 3);
     let mut stats = TickStats::default();
     let mut steps: u64 = 0;
-    let x_start = plant.measurement().position;
+    let start = *plant.measurement();
     let fall = FallRule::new(sc);
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
-    let (x0, slope0) = ctl.start(&mut plant)?;
-    mpc.solve(0.0, &x0, slope0)?;
+    let input0 = ctl.start(&mut plant)?;
+    mpc.solve(0.0, &input0)?;
     let init_ms = {
         let plan = mpc.plan();
         if let Some(r) = rec.as_deref_mut() {
             r.mpc(0.0, &plan)?;
         }
-        active.activate(&plan, slope0.unwrap_or(plant.slope()))?;
+        active.activate(&plan, input0.slope.unwrap_or(plant.slope()))?;
         plan.report.solve_time_s * 1e3
     };
     let mut input = PlantInput::default();
@@ -179,7 +179,8 @@ fn simulate(
         }
         ctl.observe(&mut plant, &active.onboard)?;
         if steps > 0 && steps % steps_per_mpc == 0 {
-            let (x, slope) = ctl.estimate(&plant)?;
+            let input = ctl.estimate(&plant)?;
+            let slope = input.slope;
             if sc.delay {
                 if let Some(t_tick) = mpc.collect()? {
                     let plan = mpc.plan();
@@ -189,9 +190,9 @@ fn simulate(
                     }
                     active.activate(&plan, slope.unwrap_or(plant.slope()))?;
                 }
-                mpc.submit(t, &x, slope)?;
+                mpc.submit(t, &input)?;
             } else {
-                mpc.solve(t, &x, slope)?;
+                mpc.solve(t, &input)?;
                 let plan = mpc.plan();
                 stats.record(&plan);
                 if let Some(r) = rec.as_deref_mut() {
@@ -216,13 +217,13 @@ fn simulate(
                 r.scene(&plant, meas, plant.applied(), Some(&active.plan))?;
             }
         }
-        let climbed = meas.position.x - x_start.x;
+        let climbed = meas.arc_length - start.arc_length;
         if let Some(p) = hooks.progress {
             if steps % 100 == 0 {
                 p(plant.time(), climbed);
             }
         }
-        if let Some(end) = fall.judge(meas, climbed) {
+        if let Some(end) = fall.judge(meas, plant.terrain(), climbed) {
             break end;
         }
         if climbed >= sc.distance_m {
@@ -241,7 +242,8 @@ fn simulate(
         metrics: &metrics,
         stats: &mut stats,
         controller: &ctl,
-        climbed_m: plant.measurement().position.x - x_start.x,
+        climbed_m: plant.measurement().arc_length - start.arc_length,
+        start: &start,
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
         end: &end,
@@ -249,8 +251,8 @@ fn simulate(
     Ok((Summary::assemble(record), end))
 }
 
-/// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the slope
-/// normal, or sliding `fall_slide_m` down the slope.
+/// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the normal
+/// of the surface under the COM, or sliding `fall_slide_m` back along the surface.
 struct FallRule {
     cos_tilt_max: f64,
     slide_m: f64,
@@ -261,19 +263,23 @@ impl FallRule {
         Self { cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(), slide_m: sc.fall_slide_m }
     }
 
-    fn judge(&self, m: &sim::Measurement, climbed: f64) -> Option<End> {
-        let up = m.rotation[(2, 2)];
+    fn judge(&self, m: &sim::Measurement, terrain: &sim::Terrain, climbed: f64) -> Option<End> {
+        let up = if terrain.is_single() {
+            m.rotation[(2, 2)]
+        } else {
+            (m.rotation * nalgebra::Vector3::z()).dot(&terrain.facets()[m.segment].normal)
+        };
         if m.torso_contact {
             return Some(End::Fell("torso touched the slope".into()));
         }
         if up < self.cos_tilt_max {
             return Some(End::Fell(format!(
-                "torso tilted {:.0}° from the slope normal",
+                "torso tilted {:.0}° from the surface normal",
                 up.clamp(-1.0, 1.0).acos().to_degrees()
             )));
         }
         if climbed < -self.slide_m {
-            return Some(End::Fell(format!("slid {:.2} m down the slope", -climbed)));
+            return Some(End::Fell(format!("slid {:.2} m back down the surface", -climbed)));
         }
         None
     }

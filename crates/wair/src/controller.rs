@@ -7,6 +7,7 @@
 //! - **`truth`** — the comparison ("cheater") mode of earlier revisions: the MPC and the leg
 //!   controller get the plant's true state in S (plus the optional white noise of
 //!   `[plant.noise]`) and the true slope.
+use crate::delayed_mpc::MpcInput;
 use crate::scenario::{Estimator, Scenario};
 use crate::RunError;
 use hrom::{Params, State, N_LEGS};
@@ -27,6 +28,31 @@ pub(crate) struct TruthController {
     legs: LegController,
     m: Measurement,
     shadow: Option<Box<KfController>>,
+    /// On a terrain: the segment whose frame the MPC plans in (the one under the COM at the
+    /// last MPC tick).
+    facet: usize,
+}
+
+impl TruthController {
+    /// The state in the planning frame and, on a terrain, that frame's slope and the true
+    /// ground normal under each foot in it (a single slope: the planner keeps its own slope,
+    /// every normal along z).
+    fn estimate(&mut self, plant: &Plant) -> Result<MpcInput, RunError> {
+        let terrain = plant.terrain();
+        let (slope, normals) = if terrain.is_single() {
+            (None, None)
+        } else {
+            self.facet = terrain.locate(&self.m.position).segment;
+            let f = &terrain.facets()[self.facet];
+            let rt = f.frame().transpose();
+            let normals =
+                self.m.feet.map(|ft| rt * terrain.facets()[terrain.locate(&ft.position).segment].normal);
+            (Some(f.angle), Some(normals))
+        };
+        let mut x = State::zeros();
+        plant.truth_estimate(&self.m, self.facet, &mut x)?;
+        Ok(MpcInput { x, slope, normals, grounds: None })
+    }
 }
 
 /// One of the two modes.
@@ -59,6 +85,7 @@ impl Controller {
                 legs: LegController::new(sc.leg_control, params, foot_radius)?,
                 m: *plant.measurement(),
                 shadow,
+                facet: 0,
             })))
         };
         match sc.estimator {
@@ -72,16 +99,14 @@ impl Controller {
     /// slope to plan on (`None`: the planner keeps its configured slope — the truth mode).
     /// In `kf` mode the robot is held still for `startup_hold_s` while the estimator calibrates
     /// at rest and fits the ground under its feet from the level prior; the plant does not step.
-    pub(crate) fn start(&mut self, plant: &mut Plant) -> Result<(State, Option<f64>), RunError> {
+    pub(crate) fn start(&mut self, plant: &mut Plant) -> Result<MpcInput, RunError> {
         match self {
             Controller::Truth(c) => {
                 if let Some(k) = c.shadow.as_mut() {
                     k.start(plant)?;
                 }
                 c.m = plant.sense();
-                let mut x = State::zeros();
-                plant.truth_estimate(&c.m, &mut x)?;
-                Ok((x, None))
+                c.estimate(plant)
             }
             Controller::Kf(c) => c.start(plant),
         }
@@ -102,17 +127,10 @@ impl Controller {
     }
 
     /// The MPC's input at an MPC tick: the state estimate (HROM, planning frame) and the slope.
-    pub(crate) fn estimate(&self, plant: &Plant) -> Result<(State, Option<f64>), RunError> {
+    pub(crate) fn estimate(&mut self, plant: &Plant) -> Result<MpcInput, RunError> {
         match self {
-            Controller::Truth(c) => {
-                let mut x = State::zeros();
-                plant.truth_estimate(&c.m, &mut x)?;
-                Ok((x, None))
-            }
-            Controller::Kf(c) => {
-                let e = c.onboard.estimate();
-                Ok((e.x, Some(e.slope)))
-            }
+            Controller::Truth(c) => c.estimate(plant),
+            Controller::Kf(c) => Ok(c.mpc_input()),
         }
     }
 
@@ -130,7 +148,19 @@ impl Controller {
                 let reference = active
                     .reference(plant.time(), params, thrust)
                     .ok_or(RunError::StartUp { reason: "no plan is active" })?;
-                sim::control_on_truth(&c.legs, &c.m, &plant.gravity_s(), &reference, input)?;
+                if plant.terrain().is_single() {
+                    sim::control_on_truth(&c.legs, &c.m, &plant.gravity_s(), &reference, input)?;
+                } else {
+                    // the plan is in the segment's frame: the legs see the state turned into it,
+                    // the thrust is turned back into the plant's
+                    let r = plant.terrain().facets()[c.facet].frame();
+                    let mut s = c.m.leg_state();
+                    s.rotation = r.transpose() * s.rotation;
+                    let mut out = onboard::LegOutput::default();
+                    c.legs.compute(&s, &(r.transpose() * plant.gravity_s()), &reference, &mut out)?;
+                    out.thrust = r * out.thrust;
+                    *input = PlantInput::from_output(&out);
+                }
                 Ok(reference.legs.map(|l| l.mode == LegMode::Stance))
             }
             Controller::Kf(c) => {
@@ -175,7 +205,18 @@ impl Controller {
 impl KfController {
     /// The robot held still for `hold_s` while the estimator calibrates and settles (module docs
     /// of [`Controller::start`]).
-    fn start(&mut self, plant: &mut Plant) -> Result<(State, Option<f64>), RunError> {
+    /// The estimate, the estimated slope and the feet's ground normals for the MPC.
+    fn mpc_input(&self) -> MpcInput {
+        let e = self.onboard.estimate();
+        MpcInput {
+            x: e.x,
+            slope: Some(e.slope),
+            normals: Some(e.foot_normals),
+            grounds: Some(e.foot_grounds),
+        }
+    }
+
+    fn start(&mut self, plant: &mut Plant) -> Result<MpcInput, RunError> {
         let dt = plant.dt();
         let n = (self.hold_s / dt).round() as i64;
         let none = ActivePlan::default();
@@ -192,7 +233,7 @@ impl KfController {
         }
         self.errors =
             Some(EstimateErrors::new(plant.measurement(), plant.slope(), plant.config().foot_radius));
-        Ok((e.x, Some(e.slope)))
+        Ok(self.mpc_input())
     }
 
     /// One sensor frame of the plant's current state through the estimator, scored.
@@ -202,7 +243,8 @@ impl KfController {
         // a rejected frame is counted by the onboard controller and holds its command
         if self.onboard.observe(&frame, active).is_ok() {
             if let Some(err) = self.errors.as_mut() {
-                err.update(self.onboard.estimate(), &truth);
+                let slope = plant.terrain().facets()[truth.segment].angle.abs();
+                err.update(self.onboard.estimate(), &truth, slope);
             }
         }
     }

@@ -11,11 +11,24 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
-/// One request: plan from `x` at time `t` (s), on the slope `slope` (rad) if given.
+/// What a solve starts from: the estimate `x` (planning frame), and — if the controller knows
+/// them — the slope to plan on (rad) and the ground normal under each foot (planning frame).
+#[derive(Debug, Clone, Copy)]
+pub struct MpcInput {
+    /// HROM state estimate.
+    pub x: State,
+    /// Slope of the planning frame (rad); `None`: the planner keeps its own.
+    pub slope: Option<f64>,
+    /// Ground normal under each foot; `None`: keep the last (z at first).
+    pub normals: Option<[nalgebra::Vector3<f64>; hrom::N_LEGS]>,
+    /// Each foot's own ground (point, normal) where it is not the plane; `None`: keep the last.
+    pub grounds: Option<[colloc::FootGround; hrom::N_LEGS]>,
+}
+
+/// One request: plan from `input` at time `t` (s).
 struct Job {
     t: f64,
-    x: State,
-    slope: Option<f64>,
+    input: MpcInput,
 }
 
 /// The worker's answer: the tick time and whether the plan in the slot is new.
@@ -53,10 +66,16 @@ impl DelayedMpc {
         let worker = std::thread::spawn(move || {
             for job in rx {
                 let result = (|| {
-                    if let Some(s) = job.slope {
+                    if let Some(s) = job.input.slope {
                         mpc.set_slope(s)?;
                     }
-                    let plan = mpc.tick(job.t, &job.x)?;
+                    if let Some(n) = &job.input.normals {
+                        mpc.set_foot_normals(n)?;
+                    }
+                    if let Some(g) = &job.input.grounds {
+                        mpc.set_foot_grounds(g)?;
+                    }
+                    let plan = mpc.tick(job.t, &job.input.x)?;
                     let mut slot = out.lock().unwrap_or_else(|p| p.into_inner());
                     copy_plan(&mut slot, plan);
                     Ok(())
@@ -69,16 +88,16 @@ impl DelayedMpc {
         Self { jobs: Some(jobs), done, slot, worker: Some(worker), pending: false }
     }
 
-    /// Starts a solve from `x` at `t` (on `slope` if given). One at a time: a solve still in
-    /// flight must be collected with [`Self::collect`] first.
-    pub fn submit(&mut self, t: f64, x: &State, slope: Option<f64>) -> Result<(), RunError> {
+    /// Starts a solve from `input` at `t`. One at a time: a solve still in flight must be
+    /// collected with [`Self::collect`] first.
+    pub fn submit(&mut self, t: f64, input: &MpcInput) -> Result<(), RunError> {
         if self.pending {
             return Err(RunError::MpcWorker {
                 what: "a solve was submitted before the previous one was collected",
             });
         }
         let jobs = self.jobs.as_ref().ok_or(RunError::MpcWorker { what: "the MPC worker has stopped" })?;
-        jobs.send(Job { t, x: *x, slope })
+        jobs.send(Job { t, input: *input })
             .map_err(|_| RunError::MpcWorker { what: "the MPC worker has stopped" })?;
         self.pending = true;
         Ok(())
@@ -98,8 +117,8 @@ impl DelayedMpc {
     }
 
     /// Solves at once (no delay): submit and collect.
-    pub fn solve(&mut self, t: f64, x: &State, slope: Option<f64>) -> Result<(), RunError> {
-        self.submit(t, x, slope)?;
+    pub fn solve(&mut self, t: f64, input: &MpcInput) -> Result<(), RunError> {
+        self.submit(t, input)?;
         self.collect().map(|_| ())
     }
 

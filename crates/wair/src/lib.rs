@@ -34,7 +34,7 @@ pub enum RunError {
     /// A scenario value out of range or inconsistent.
     #[error("config: {0}")]
     Config(String),
-    /// The plant rejected its configuration or a command.
+    /// The plant rejected its configuration or a command (or the terrain).
     #[error("plant: {0}")]
     Plant(#[from] sim::SimError),
     /// The planner rejected its configuration or the state estimate.

@@ -10,7 +10,7 @@ use crate::RunError;
 use colloc::{GaitSchedule, MpcSettings};
 use onboard::{EstimatorSettings, LegControllerConfig};
 use serde::{Deserialize, Serialize};
-use sim::{PlantConfig, Robot, SensorConfig};
+use sim::{PlantConfig, Robot, SensorConfig, Terrain, TerrainConfig};
 use std::path::PathBuf;
 
 /// Gait of the scenario.
@@ -178,6 +178,11 @@ pub struct Scenario {
     pub sensors: SensorConfig,
     /// The onboard estimator's settings (`kf` mode).
     pub estimation: EstimatorSettings,
+    /// Terrain: planar segments `[angle_deg, length_m]` along the walking direction
+    /// (`segments = [[0.0, 0.6], [45.0, 3.0]]`: 0.6 m flat, then 45°). Empty (default): the
+    /// infinite slope of `slope_deg`. With segments, `slope_deg` is the first segment's angle and
+    /// `distance_m` is measured along the surface.
+    pub terrain: TerrainConfig,
 }
 
 impl Default for Scenario {
@@ -206,6 +211,7 @@ impl Default for Scenario {
             leg_control: LegControllerConfig::default(),
             sensors: SensorConfig::default(),
             estimation: EstimatorSettings::default(),
+            terrain: TerrainConfig::default(),
         }
     }
 }
@@ -279,9 +285,28 @@ impl Scenario {
         self.output.summary.clone().unwrap_or_else(|| PathBuf::from(format!("{}.summary.json", self.stem())))
     }
 
-    /// `wair-45deg`, `wair-12.5deg`.
+    /// `wair-45deg`, `wair-12.5deg`; with a terrain its angles, `wair-0deg-45deg`.
     pub fn stem(&self) -> String {
-        format!("wair-{}deg", self.slope_deg)
+        if self.terrain.segments.is_empty() {
+            format!("wair-{}deg", self.slope_deg)
+        } else {
+            let a: Vec<String> = self.terrain.segments.iter().map(|s| format!("{}deg", s[0])).collect();
+            format!("wair-{}", a.join("-"))
+        }
+    }
+
+    /// The slope the robot starts on (deg): the first segment's with a terrain, else `slope_deg`.
+    pub fn start_slope_deg(&self) -> f64 {
+        self.terrain.segments.first().map_or(self.slope_deg, |s| s[0])
+    }
+
+    /// The terrain: the configured profile, or the infinite slope of `slope_deg`.
+    pub fn terrain(&self) -> Result<Terrain, RunError> {
+        if self.terrain.segments.is_empty() {
+            Ok(Terrain::single(self.slope_deg))
+        } else {
+            Ok(Terrain::from_segments(&self.terrain.segments)?)
+        }
     }
 
     /// Physics steps per MPC period.
@@ -292,7 +317,7 @@ impl Scenario {
     /// The plant configuration with the shared quantities filled in.
     pub fn plant_config(&self) -> PlantConfig {
         let mut p = self.plant;
-        p.slope_deg = self.slope_deg;
+        p.slope_deg = self.start_slope_deg();
         p.mu = self.mu;
         p.robot = self.robot;
         p.noise.seed = self.seed;
@@ -307,7 +332,7 @@ impl Scenario {
     fn leaned_stance(&self, params: &hrom::Params) -> [f64; 3] {
         let mut rf = self.mpc.problem.reference;
         rf.lean = self.lean;
-        let [phi, _, r] = rf.leaned_posture(self.slope_deg.to_radians(), params);
+        let [phi, _, r] = rf.leaned_posture(self.start_slope_deg().to_radians(), params);
         [phi, 0.0, r]
     }
 
@@ -327,6 +352,16 @@ impl Scenario {
     /// Checks every field; the error names the field, the value and the allowed range.
     pub fn validate(&self) -> Result<(), RunError> {
         range("slope_deg", self.slope_deg, 0.0, 180.0, false)?;
+        if let Some(first) = self.terrain.segments.first() {
+            if self.slope_deg != Self::default().slope_deg && self.slope_deg != first[0] {
+                return Err(RunError::Config(format!(
+                    "slope_deg = {} conflicts with the terrain's first segment ({}°): with [terrain] the \
+                     robot starts on its first segment; remove slope_deg",
+                    self.slope_deg, first[0]
+                )));
+            }
+        }
+        self.terrain()?;
         range("distance_m", self.distance_m, 0.0, 100.0, true)?;
         range("duration_s", self.duration_s, 0.0, 600.0, true)?;
         range("speed_mps", self.speed_mps, 0.0, 1.0, false)?;

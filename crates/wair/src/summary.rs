@@ -110,6 +110,29 @@ pub struct Summary {
     pub rejected_frames: u64,
     /// The three stances that slipped most (where to look in the log).
     pub worst_stances: Vec<StanceSlip>,
+    /// The terrain's segments `[angle_deg, length_m]` (empty: the infinite slope of `slope_deg`).
+    pub terrain: Vec<[f64; 2]>,
+    /// Height the COM gained in the gravity-aligned world frame (m).
+    pub elevation_gain_m: f64,
+    /// Per terrain segment the robot reached (one row on a single slope).
+    pub segments: Vec<SegmentRow>,
+}
+
+/// What the run did on one terrain segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct SegmentRow {
+    /// Segment index (0 = the first).
+    pub segment: usize,
+    /// Its slope angle (deg).
+    pub angle_deg: f64,
+    /// Time the COM spent over it (s).
+    pub time_s: f64,
+    /// Largest slip of a stance that touched down on it (mm).
+    pub max_slip_mm: f64,
+    /// Share of the loaded contact samples on it at the friction limit (–).
+    pub cone_limit_fraction: f64,
+    /// Mean thrust over it over the weight (–).
+    pub thrust_share: f64,
 }
 
 /// One stance and its slip.
@@ -154,6 +177,7 @@ pub(crate) struct RunRecord<'a> {
     pub(crate) stats: &'a mut TickStats,
     pub(crate) controller: &'a Controller,
     pub(crate) climbed_m: f64,
+    pub(crate) start: &'a sim::Measurement,
     pub(crate) init_ms: f64,
     pub(crate) wall_s: f64,
     pub(crate) end: &'a End,
@@ -184,7 +208,7 @@ impl Summary {
         let mut worst = m.stances.clone();
         worst.sort_by(|a, b| b.max_slip.total_cmp(&a.max_slip));
         Summary {
-            slope_deg: sc.slope_deg,
+            slope_deg: sc.start_slope_deg(),
             climbed_m: r.climbed_m,
             mean_speed_mps: if sim_time > 0.0 { r.climbed_m / sim_time } else { 0.0 },
             fell: matches!(r.end, End::Fell(_)),
@@ -241,6 +265,30 @@ impl Summary {
             slope_error_deg_final: errors.map(|e| deg(e.last.slope)),
             slope_error_deg_max_after_1s: errors.map(|e| deg(e.slope_error_max_after_1s)),
             rejected_frames: kf.map(|c| c.onboard.rejected_frames()).unwrap_or(0),
+            terrain: sc.terrain.segments.clone(),
+            elevation_gain_m: {
+                let w = sim::sensors::world_from_slope(r.plant.slope());
+                (w * r.plant.measurement().position).z - (w * r.start.position).z
+            },
+            segments: m
+                .segments
+                .iter()
+                .enumerate()
+                .filter(|(_, g)| g.steps > 0 || g.loaded > 0)
+                .map(|(k, g)| SegmentRow {
+                    segment: k,
+                    angle_deg: r
+                        .plant
+                        .terrain()
+                        .facets()
+                        .get(k)
+                        .map_or(sc.slope_deg, |f| f.angle.to_degrees()),
+                    time_s: g.steps as f64 * r.plant.dt(),
+                    max_slip_mm: g.max_slip * 1e3,
+                    cone_limit_fraction: g.at_limit as f64 / g.loaded.max(1) as f64,
+                    thrust_share: g.thrust_sum / g.steps.max(1) as f64 / weight,
+                })
+                .collect(),
             worst_stances: worst
                 .iter()
                 .take(3)

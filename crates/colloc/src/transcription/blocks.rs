@@ -284,19 +284,31 @@ impl TrustRegion {
 }
 
 /// Friction cones `‖(u_gx, u_gy)‖ ≤ μ u_gz` (3 rows per knot and foot from `fric`) and thrust
-/// cones `‖u_T‖ ≤ T_max` (4 rows per knot from `thrust`), all divided by [`F_SCALE`].
+/// cones `‖u_T‖ ≤ T_max` (4 rows per knot from `thrust`), all divided by [`F_SCALE`]. With
+/// `local` the friction rows are `‖(t₁ᵀ u_g, t₂ᵀ u_g)‖ ≤ μ nᵀ u_g` about each foot's normal: a
+/// dense 3×3 block per foot and knot whose values [`write_cone_axes`] writes from the returned
+/// first slot.
 pub(crate) fn push_cones(
     pat: &mut Pattern,
     c: &Columns,
-    mu: f64,
+    (mu, local): (f64, bool),
     (fric, thrust): (usize, usize),
     fixed: &mut Fixed,
-) {
+) -> usize {
     let (g, t) = (U_G - c.v.u0, U_T - c.v.u0);
+    let slot = pat.len();
     for k in 0..c.n {
         for leg in 0..N_LEGS {
             let row = fric + 3 * (N_LEGS * k + leg);
             let col = c.u(k) + g + 3 * leg;
+            if local {
+                for r in 0..3 {
+                    for i in 0..3 {
+                        pat.push(row + r, col + i);
+                    }
+                }
+                continue;
+            }
             fixed.push((pat.push(row, col + 2), -mu / F_SCALE));
             fixed.push((pat.push(row + 1, col), -1.0 / F_SCALE));
             fixed.push((pat.push(row + 2, col + 1), -1.0 / F_SCALE));
@@ -307,16 +319,43 @@ pub(crate) fn push_cones(
             fixed.push((pat.push(thrust + 4 * k + 1 + i, c.u(k) + t + i), -1.0 / F_SCALE));
         }
     }
+    slot
+}
+
+/// The values of the local friction-cone rows ([`push_cones`] with `local`): `−[μ nᵀ; t₁ᵀ;
+/// t₂ᵀ] / F_SCALE` per foot and knot from `slot`.
+pub(crate) fn write_cone_axes(hz: &Horizon, a: &mut [f64], slot: usize) {
+    let mu = hz.ps.mu;
+    for k in 0..hz.n {
+        for leg in 0..N_LEGS {
+            let ax = hz.cone_axes(leg);
+            let base = slot + 9 * (N_LEGS * k + leg);
+            for r in 0..3 {
+                let scale = if r == 0 { mu } else { 1.0 };
+                for i in 0..3 {
+                    a[base + 3 * r + i] = -scale * ax[(r, i)] / F_SCALE;
+                }
+            }
+        }
+    }
 }
 
 /// Right-hand sides of the friction and thrust cones at the iterate; with thrust disabled its
 /// cone radius is a placeholder (the columns are out of the dynamics).
 pub(crate) fn write_cones(hz: &Horizon, it: &Iterate, b: &mut [f64], (fric, thrust): (usize, usize)) {
     let thrust_on = hz.thrust_enabled();
+    let local = hz.ps.local_cones;
     for k in 0..hz.n {
         for leg in 0..N_LEGS {
             let f = layout::grf(&it.u[k], leg);
             let row = fric + 3 * (N_LEGS * k + leg);
+            if local {
+                let g = hz.cone_axes(leg) * f;
+                b[row] = hz.ps.mu * g.x / F_SCALE;
+                b[row + 1] = g.y / F_SCALE;
+                b[row + 2] = g.z / F_SCALE;
+                continue;
+            }
             b[row] = hz.ps.mu * f.z / F_SCALE;
             b[row + 1] = f.x / F_SCALE;
             b[row + 2] = f.y / F_SCALE;

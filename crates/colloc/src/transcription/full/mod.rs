@@ -204,6 +204,9 @@ impl Transcription for FullQp {
             qp_b[rows.boxes + i] = br.sign * (bound - cur) / br.scale();
         }
         blocks::write_cones(hz, it, qp_b, (rows.fric, rows.thrust));
+        if hz.ps.local_cones {
+            blocks::write_cone_axes(hz, &mut st.qp.a_slot, st.slot_cone);
+        }
         self.cost.write_q(hz, it, &l.cols, &mut st.qp.q);
     }
 

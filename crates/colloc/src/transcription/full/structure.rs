@@ -141,6 +141,8 @@ pub(crate) struct FullStructure {
     pub(crate) slot_feet: Vec<usize>,
     /// First slot of the trust-region rows.
     pub(crate) slot_tr: usize,
+    /// First slot of the local friction-cone blocks (`local_cones`).
+    pub(crate) slot_cone: usize,
 }
 
 impl FullStructure {
@@ -151,6 +153,7 @@ impl FullStructure {
             masks: vec![],
             slot_def: vec![],
             slot_feet: vec![],
+            slot_cone: 0,
             slot_tr: 0,
         }
     }
@@ -193,13 +196,14 @@ impl FullStructure {
             };
             fixed.push((pat.push(r.boxes + a, v), br.sign / br.scale()));
         }
-        blocks::push_cones(&mut pat, c, hz.ps.mu, (r.fric, r.thrust), &mut fixed);
+        let slot_cone =
+            blocks::push_cones(&mut pat, c, (hz.ps.mu, hz.ps.local_cones), (r.fric, r.thrust), &mut fixed);
         let cones = blocks::cones(r.nu, r.fric - r.nu, n);
         let mut qp = QpData::new(c.len(), r.m, &pat, c.knots(), cones, l.opts);
         for (s, v) in fixed {
             qp.a_slot[s] = v;
         }
-        Self { qp, masks, slot_def, slot_feet, slot_tr }
+        Self { qp, masks, slot_def, slot_feet, slot_tr, slot_cone }
     }
 }
 

@@ -92,12 +92,21 @@ pub(crate) struct TorsoStructure {
     pub(crate) slot_tr: usize,
     pub(crate) slot_tq: usize,
     pub(crate) slot_reach: usize,
+    /// First slot of the local friction-cone blocks (`local_cones`).
+    pub(crate) slot_cone: usize,
 }
 
 impl TorsoStructure {
     /// Stand-in before the first selection.
     pub(crate) fn placeholder(l: &Layout) -> Self {
-        Self { qp: QpData::placeholder(l.opts), slot_def: 0, slot_tr: 0, slot_tq: 0, slot_reach: 0 }
+        Self {
+            qp: QpData::placeholder(l.opts),
+            slot_def: 0,
+            slot_tr: 0,
+            slot_tq: 0,
+            slot_reach: 0,
+            slot_cone: 0,
+        }
     }
 
     /// Builds the structure (rows in [`super`]'s order).
@@ -143,13 +152,14 @@ impl TorsoStructure {
                 }
             }
         }
-        blocks::push_cones(&mut pat, c, hz.ps.mu, (r.fric, r.thrust), &mut fixed);
+        let slot_cone =
+            blocks::push_cones(&mut pat, c, (hz.ps.mu, hz.ps.local_cones), (r.fric, r.thrust), &mut fixed);
         let cones = blocks::cones(r.nu, r.fric - r.nu, n);
         let mut qp = QpData::new(c.len(), r.m, &pat, c.knots(), cones, l.opts);
         for (s, v) in fixed {
             qp.a_slot[s] = v;
         }
-        Self { qp, slot_def, slot_tr, slot_tq, slot_reach }
+        Self { qp, slot_def, slot_tr, slot_tq, slot_reach, slot_cone }
     }
 }
 
