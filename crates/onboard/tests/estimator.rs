@@ -42,7 +42,11 @@ fn standing_on_a_tilted_plane_is_estimated_exactly() {
         let height = -(p.hip_offset[0].z + d.z);
         assert!((e.height - height).abs() < 1e-9, "{slope_deg}°: height {} vs {height}", e.height);
         assert!(e.velocity_o.norm() < 1e-9 && e.position_o.norm() < 1e-9, "{slope_deg}°: moving");
-        assert!((e.slope - slope_deg.to_radians()).abs() < 1e-6, "{slope_deg}°: planning slope {}", e.slope);
+        // the planner's slope is the one along the walking direction, the body's x: on a plane
+        // turned by ψ, tan θ_x = tan θ cos ψ
+        let along = (slope_deg.to_radians().tan() * yaw.cos()).atan();
+        let along = if slope_deg > 90.0 { along + std::f64::consts::PI } else { along };
+        assert!((e.slope - along).abs() < 1e-6, "{slope_deg}°: planning slope {} vs {along}", e.slope);
     }
 }
 
