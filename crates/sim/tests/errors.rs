@@ -7,8 +7,8 @@ use sim::{Plant, PlantConfig, PlantInput, SimError};
 #[test]
 fn bad_config_is_a_named_error() {
     let e = Plant::new(PlantConfig { slope_deg: 200.0, ..Default::default() }).err().unwrap();
-    assert_eq!(e, SimError::Config { field: "slope_deg", value: 200.0, range: "[0, 180] deg" });
-    assert_eq!(e.to_string(), "config field `slope_deg` = 200 is outside the allowed range [0, 180] deg");
+    assert_eq!(e, SimError::Config { field: "slope_deg", value: 200.0, range: "[-180, 180] deg" });
+    assert_eq!(e.to_string(), "config field `slope_deg` = 200 is outside the allowed range [-180, 180] deg");
     let e = Plant::new(PlantConfig { mu: -0.1, ..Default::default() }).err().unwrap();
     assert!(matches!(e, SimError::Config { field: "mu", .. }));
     let e = Plant::new(PlantConfig { dt: 0.0, ..Default::default() }).err().unwrap();
