@@ -117,6 +117,48 @@ impl Mpc {
         Ok(())
     }
 
+    /// Plans with friction coefficient `mu` (μ_plan, –) from the next tick on: the friction
+    /// cones' `μ` entries are rewritten in place, no QP structure is rebuilt — the closed loop's
+    /// online friction adaptation. Errors (and keeps the old μ) for a value outside (0, 10].
+    pub fn set_mu(&mut self, mu: f64) -> Result<(), CollocError> {
+        if !(mu > 0.0 && mu <= 10.0) {
+            return Err(CollocError::OutOfRange { field: "mu", value: mu, allowed: "(0, 10]" });
+        }
+        self.scp.hz.ps.mu = mu;
+        self.settings.problem.mu = mu;
+        Ok(())
+    }
+
+    /// Plans with thrust limit `‖u_T‖ ≤ thrust_max` (N) from the next tick on — a thrust fault
+    /// the controller knows of. Values only (the thrust cones' right-hand sides). A planner built
+    /// without thrust (T_max = 0) keeps it off; with thrust the limit must stay in (0, 1e4]:
+    /// thrust as a decision is part of the QP structure. Errors keep the old limit.
+    pub fn set_thrust_max(&mut self, thrust_max: f64) -> Result<(), CollocError> {
+        if self.scp.hz.ps.thrust_max <= 0.0 {
+            return Err(CollocError::OutOfRange {
+                field: "thrust_max",
+                value: thrust_max,
+                allowed: "none: the planner was built without thrust",
+            });
+        }
+        if !(thrust_max > 0.0 && thrust_max <= 1e4) {
+            return Err(CollocError::OutOfRange { field: "thrust_max", value: thrust_max, allowed: "(0, 1e4] N" });
+        }
+        self.scp.hz.ps.thrust_max = thrust_max;
+        self.settings.problem.thrust_max = thrust_max;
+        Ok(())
+    }
+
+    /// The friction coefficient the MPC plans with, μ_plan (–).
+    pub fn mu(&self) -> f64 {
+        self.scp.hz.ps.mu
+    }
+
+    /// The thrust limit the MPC plans with (N).
+    pub fn thrust_max(&self) -> f64 {
+        self.scp.hz.ps.thrust_max
+    }
+
     /// The slope the MPC plans on (rad).
     pub fn slope(&self) -> f64 {
         self.scp.hz.model.slope()

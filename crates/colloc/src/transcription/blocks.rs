@@ -322,6 +322,18 @@ pub(crate) fn push_cones(
     slot
 }
 
+/// The μ entries of the friction-cone rows ([`push_cones`] without `local`): `−μ / F_SCALE`
+/// per foot and knot at `slot + 3 (N_LEGS k + leg)`, so that a new μ_plan (`Mpc::set_mu`) is a
+/// change of values; written at every linearisation (the same value while μ is unchanged).
+pub(crate) fn write_cone_mu(hz: &Horizon, a: &mut [f64], slot: usize) {
+    let v = -hz.ps.mu / F_SCALE;
+    for k in 0..hz.n {
+        for leg in 0..N_LEGS {
+            a[slot + 3 * (N_LEGS * k + leg)] = v;
+        }
+    }
+}
+
 /// The values of the local friction-cone rows ([`push_cones`] with `local`): `−[μ nᵀ; t₁ᵀ;
 /// t₂ᵀ] / F_SCALE` per foot and knot from `slot`.
 pub(crate) fn write_cone_axes(hz: &Horizon, a: &mut [f64], slot: usize) {

@@ -206,6 +206,8 @@ impl Transcription for FullQp {
         blocks::write_cones(hz, it, qp_b, (rows.fric, rows.thrust));
         if hz.ps.local_cones {
             blocks::write_cone_axes(hz, &mut st.qp.a_slot, st.slot_cone);
+        } else {
+            blocks::write_cone_mu(hz, &mut st.qp.a_slot, st.slot_cone);
         }
         self.cost.write_q(hz, it, &l.cols, &mut st.qp.q);
     }

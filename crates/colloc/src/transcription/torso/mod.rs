@@ -312,6 +312,8 @@ impl Transcription for TorsoQp {
         blocks::write_cones(hz, it, qp_b, (rows.fric, rows.thrust));
         if hz.ps.local_cones {
             blocks::write_cone_axes(hz, a, st.slot_cone);
+        } else {
+            blocks::write_cone_mu(hz, a, st.slot_cone);
         }
         write_reach_rows(&self.l, (hz, it, &self.on_point), (r, st.slot_reach), a, qp_b);
         self.cost.write_q(hz, it, &self.l.cols, &mut st.qp.q);
