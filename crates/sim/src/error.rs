@@ -15,6 +15,20 @@ pub enum SimError {
         /// The allowed range, human readable (e.g. `"[0, 180] deg"`).
         range: &'static str,
     },
+    /// An entry of a configured list (`disturbances.pushes[i]`) is out of range.
+    #[error("config field `{list}[{index}].{field}` = {value} is outside the allowed range {range}")]
+    ListItem {
+        /// Dotted name of the list.
+        list: &'static str,
+        /// Index of the entry.
+        index: usize,
+        /// Name of the field in the entry.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The allowed range.
+        range: &'static str,
+    },
     /// A command (torque, thrust, reference) contains NaN or infinity.
     #[error("non-finite value in command `{what}`")]
     NonFiniteCommand {

@@ -5,7 +5,9 @@
 //! joint torques, per-foot contact forces read from Rapier's solver; the robot's sensors — what
 //! the onboard controller is given, and all it is given ([`sensors`], DESIGN §8); the projection
 //! of the plant state to the HROM state, for the metrics and the `truth` comparison mode
-//! ([`projection`]); and the run metrics measured in the plant ([`metrics`]).
+//! ([`projection`]); the run metrics measured in the plant ([`metrics`]); and the disturbances
+//! and faults the world inflicts on the robot — pushes, model error, a friction patch, actuator
+//! faults ([`disturbance`]).
 //!
 //! It must not plan or control: plans come from `colloc`, commands from `onboard`; every number
 //! it reports is measured on the simulated robot. The plant's truth feeds metrics (and the
@@ -34,6 +36,7 @@
 //! # Ok::<(), sim::SimError>(())
 //! ```
 pub mod config;
+pub mod disturbance;
 pub mod error;
 pub mod estimate_errors;
 pub mod measurement;
@@ -46,6 +49,7 @@ pub mod slope;
 pub mod terrain;
 
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
+pub use disturbance::{DisturbanceConfig, Disturbances, ModelError, TimingFault};
 pub use error::SimError;
 pub use estimate_errors::{EstimateErrors, StepErrors};
 pub use hrom::kinematics::KneeLeg;

@@ -75,6 +75,8 @@ struct OpenStance {
 #[derive(Debug, Clone)]
 pub struct Metrics {
     mu: f64,
+    /// Per terrain segment its own μ where it has one (a friction patch); empty: `mu` everywhere.
+    segment_mu: Vec<Option<f64>>,
     release_steps: usize,
     open: [Option<OpenStance>; N_LEGS],
     /// Completed stances, in order of lift-off.
@@ -105,6 +107,7 @@ impl Metrics {
     pub fn new(mu: f64, release_steps: usize) -> Self {
         Self {
             mu,
+            segment_mu: Vec::new(),
             release_steps: release_steps.max(1),
             open: [None; N_LEGS],
             stances: Vec::new(),
@@ -118,6 +121,13 @@ impl Metrics {
             thrust_sum: 0.0,
             samples: 0,
         }
+    }
+
+    /// Cone use on terrain segment `k` is computed with its own μ where `segment_mu[k]` is
+    /// `Some` (a friction patch, [`crate::Terrain::with_friction_patch`]).
+    pub fn with_segment_mu(mut self, segment_mu: Vec<Option<f64>>) -> Self {
+        self.segment_mu = segment_mu;
+        self
     }
 
     /// Adds one step: `m` the measurement after the step, `applied` the input that was applied,
@@ -135,7 +145,8 @@ impl Metrics {
             self.peak_torque[leg] =
                 self.peak_torque[leg].zip_map(&applied.torque[leg], |a, b| a.max(b.abs()));
             let foot = &m.feet[leg];
-            let cu = foot.cone_use(self.mu);
+            let mu = self.segment_mu.get(foot.segment).copied().flatten().unwrap_or(self.mu);
+            let cu = foot.cone_use(mu);
             if let Some(c) = cu {
                 self.peak_cone_use[leg] = self.peak_cone_use[leg].max(c);
                 if c > 1.0 + 1e-9 {

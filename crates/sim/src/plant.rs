@@ -30,6 +30,7 @@
 #![allow(non_snake_case)]
 
 use crate::config::PlantConfig;
+use crate::disturbance::ModelError;
 use crate::error::{check_finite, SimError};
 pub use crate::measurement::{BodyPose, FootState, Measurement};
 use crate::noise::Gaussian;
@@ -130,6 +131,10 @@ pub struct Plant {
     applied: PlantInput,
     truth: Measurement,
     noise: Gaussian,
+    /// The torso's true COM in its body frame (m): zero unless a model error moves it.
+    torso_com: Vector3<f64>,
+    /// External force on the torso COM, S frame (N): a push ([`crate::disturbance`]).
+    external: Vector3<f64>,
 }
 
 fn quat_to_matrix(q: &rp::Rotation) -> Matrix3<f64> {
@@ -160,6 +165,15 @@ impl Plant {
     /// Builds the plant of `config` on `terrain` ([`crate::terrain`]): the plant frame is the
     /// first segment's (its angle must be `config.slope_deg`), the robot starts on it.
     pub fn with_terrain(config: PlantConfig, terrain: Terrain) -> Result<Self, SimError> {
+        Self::with_model(config, terrain, &ModelError::default())
+    }
+
+    /// [`Self::with_terrain`] with a plant that differs from the model of `config`
+    /// ([`ModelError`]): the torso's mass, inertia and COM (a payload included) and the leg
+    /// masses are `model`'s; the body frame stays where the model puts the COM, so hips,
+    /// colliders and the joints are where the model has them. [`Self::params`] are then the
+    /// true parameters (masses); the controller must be built from `config.params()`.
+    pub fn with_model(config: PlantConfig, terrain: Terrain, model: &ModelError) -> Result<Self, SimError> {
         config.validate()?;
         if terrain.first_angle() != config.slope_rad() {
             return Err(SimError::Terrain {
@@ -169,12 +183,15 @@ impl Plant {
                 range: "the plant's slope_deg (the plant frame is the first segment's)",
             });
         }
-        let params = config.params();
+        let nominal = config.params();
+        let params = model.apply(&nominal);
         let geom = KneeLeg::from_params(&params);
         let slope = config.slope_rad();
         let g_s = slope::gravity_s(config.gravity, slope);
         let (mut world, ground) = slope::new_world(&config, &terrain);
-        let mu = config.mu;
+        // the robot's colliders carry the largest μ of the ground: with the `Min` rule each
+        // ground collider's own μ is then the one in effect (a friction patch, crate::terrain)
+        let mu = terrain.max_mu().map_or(config.mu, |m| m.max(config.mu));
 
         // Initial posture: every leg at the HROM coordinates of `initial.leg`, torso level, feet on
         // the slope (ball centres at z = foot_radius), plus `drop`.
@@ -187,15 +204,16 @@ impl Plant {
         let torso_builder =
             if config.fixed_base { rp::RigidBodyBuilder::fixed() } else { rp::RigidBodyBuilder::dynamic() };
         let inertia = params.inertia;
+        let (torso_props, torso_com) = if model.is_none() {
+            (rp::MassProperties::new(rp::Vector::ZERO, params.torso_mass, to_rp(&inertia)), Vector3::zeros())
+        } else {
+            let (m, c, i) = model.torso_mass_properties(&nominal);
+            let cols = [0, 1, 2].map(|k| rp::Vector::new(i[(0, k)], i[(1, k)], i[(2, k)]));
+            let mat = rapier3d_f64::math::Matrix::from_cols(cols[0], cols[1], cols[2]);
+            (rp::MassProperties::with_inertia_matrix(to_rp(&c), m, mat), c)
+        };
         let torso = world.insert_body(
-            torso_builder
-                .translation(to_rp(&p0))
-                .additional_mass_properties(rp::MassProperties::new(
-                    rp::Vector::ZERO,
-                    params.torso_mass,
-                    to_rp(&inertia),
-                ))
-                .can_sleep(false),
+            torso_builder.translation(to_rp(&p0)).additional_mass_properties(torso_props).can_sleep(false),
         );
         let centre = -params.com_offset;
         let h = TORSO_HALF_EXTENTS;
@@ -280,6 +298,8 @@ impl Plant {
             steps: 0,
             applied: PlantInput::default(),
             truth: Measurement::default(),
+            torso_com,
+            external: Vector3::zeros(),
         };
         {
             let (mb, _) = plant.multibody_mut();
@@ -381,7 +401,11 @@ impl Plant {
             }
         }
         if let Some(rb) = bodies.get_mut(self.torso) {
-            rb.add_force(to_rp(&u.thrust), true);
+            if self.external == Vector3::zeros() {
+                rb.add_force(to_rp(&u.thrust), true);
+            } else {
+                rb.add_force(to_rp(&(u.thrust + self.external)), true);
+            }
         }
         for (leg, lb) in self.legs.iter().enumerate() {
             let axes = [
@@ -420,6 +444,11 @@ impl Plant {
                 if v.len() >= 6 {
                     m.velocity = Vector3::new(v[0], v[1], v[2]);
                     m.omega = m.rotation.transpose() * Vector3::new(v[3], v[4], v[5]);
+                    if self.torso_com != Vector3::zeros() {
+                        // the free joint moves the true COM; the body frame's origin is the
+                        // model's COM point
+                        m.velocity -= Vector3::new(v[3], v[4], v[5]).cross(&(m.rotation * self.torso_com));
+                    }
                 }
             }
         }
@@ -540,7 +569,8 @@ impl Plant {
     pub fn com(&self) -> Vector3<f64> {
         let poses = self.body_poses();
         let [m_h, m_t, m_s] = self.params.link_mass;
-        let mut c = poses[0].position * self.params.torso_mass;
+        let torso = poses[0].position + poses[0].rotation * self.torso_com;
+        let mut c = torso * self.params.torso_mass;
         for leg in 0..N_LEGS {
             let [hip, thigh, shin] = [&poses[1 + 3 * leg], &poses[2 + 3 * leg], &poses[3 + 3 * leg]];
             c += hip.position * m_h;
@@ -548,6 +578,17 @@ impl Plant {
             c += (shin.position + shin.rotation * Vector3::new(0.0, 0.0, -0.5 * self.geom.shin)) * m_s;
         }
         c / self.total_mass()
+    }
+
+    /// Sets the external force on the torso COM (S frame, N) from the next step on, until it is
+    /// set again — a push ([`crate::disturbance`]); not part of [`Self::applied`].
+    pub fn set_external_force(&mut self, f: &Vector3<f64>) {
+        self.external = *f;
+    }
+
+    /// The external force on the torso COM (S frame, N).
+    pub fn external_force(&self) -> Vector3<f64> {
+        self.external
     }
 
     /// The last input actually applied (after clamping).
@@ -590,7 +631,8 @@ impl Plant {
         &self.config
     }
 
-    /// The HROM parameters the plant realises.
+    /// The parameters the plant realises: the model's (`config.params()`) unless built
+    /// [`Self::with_model`] with a model error, then the true masses and inertia.
     pub fn params(&self) -> &Params {
         &self.params
     }

@@ -4,6 +4,8 @@
 //! Rapier's world frame *is* S. Friction: every collider that can touch the slope carries the same
 //! coefficient μ with [`rp::CoefficientCombineRule::Min`], so the configured μ is the one in effect
 //! (Rapier picks the highest-priority rule of the pair; `Min` of equal values is that value).
+//! A terrain segment with its own μ (a friction patch) carries it on its collider and the robot's
+//! colliders carry the largest μ of the ground, so `Min` gives each segment's μ.
 use crate::config::PlantConfig;
 use nalgebra::Vector3;
 use rapier3d_f64::prelude as rp;
@@ -42,7 +44,8 @@ pub fn to_na(v: rp::Vector) -> Vector3<f64> {
 }
 
 /// A Rapier world with the slope of `cfg` (ground collider, tilted gravity, integration parameters
-/// of the plant). Returns the world and the ground collider's handle.
+/// of the plant). Returns the world and the ground colliders' handles (one per terrain segment;
+/// each carries its segment's own μ if it has one, else `cfg.mu`).
 ///
 /// Integration parameters: `dt = cfg.dt`, `num_solver_iterations = cfg.solver_iterations`,
 /// contact softness from `cfg.contact_frequency` and `cfg.contact_damping_ratio`, per-point
@@ -66,8 +69,8 @@ pub fn new_world(
     };
     ip.contact_softness = ip.static_contact_softness;
     let ground = world.insert_body(rp::RigidBodyBuilder::fixed());
-    let material = |b: rp::ColliderBuilder| {
-        b.friction(cfg.mu)
+    let material = |b: rp::ColliderBuilder, mu: f64| {
+        b.friction(mu)
             .friction_combine_rule(rp::CoefficientCombineRule::Min)
             .restitution(0.0)
             .restitution_combine_rule(rp::CoefficientCombineRule::Min)
@@ -82,13 +85,14 @@ pub fn new_world(
         let collider =
             rp::ColliderBuilder::cuboid(GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, GROUND_HALF_THICKNESS)
                 .translation(rp::Vector::new(0.0, 0.0, -GROUND_HALF_THICKNESS));
-        handles.push(world.insert_collider(material(collider), Some(ground)));
+        handles.push(world.insert_collider(material(collider, cfg.mu), Some(ground)));
     } else {
-        for prism in terrain.prisms() {
+        for (prism, facet) in terrain.prisms().iter().zip(terrain.facets()) {
             let pts: Vec<rp::Vector> = prism.iter().map(to_rp).collect();
             // eight corners of a non-degenerate prism always have a hull
             if let Some(b) = rp::ColliderBuilder::convex_hull(&pts) {
-                handles.push(world.insert_collider(material(b), Some(ground)));
+                let mu = facet.mu.unwrap_or(cfg.mu);
+                handles.push(world.insert_collider(material(b, mu), Some(ground)));
             }
         }
     }

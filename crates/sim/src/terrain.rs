@@ -31,6 +31,8 @@ pub const LEAD_OUT: f64 = 20.0;
 pub const HALF_WIDTH: f64 = 5.0;
 /// Largest turn between neighbouring segments (deg): beyond it the profile folds back.
 pub const MAX_TURN_DEG: f64 = 170.0;
+/// Length given to the open end of an infinite slope split by a friction patch (m).
+pub const PATCHED_OPEN_LENGTH: f64 = 200.0;
 
 /// The profile as configured: `segments = [[angle_deg, length_m], …]` (TOML `[terrain]`); empty:
 /// one infinite slope of the scenario's `slope_deg`.
@@ -68,6 +70,9 @@ pub struct Facet {
     pub length: f64,
     /// Arc length at `start` (m).
     pub s0: f64,
+    /// The segment's own friction coefficient (–), a friction patch
+    /// ([`Terrain::with_friction_patch`]); `None`: the plant's μ.
+    pub mu: Option<f64>,
 }
 
 impl Facet {
@@ -147,7 +152,7 @@ impl Terrain {
             let d = a.to_radians() - th0;
             let dir = Vector3::new(d.cos(), 0.0, d.sin());
             let normal = Vector3::new(-d.sin(), 0.0, d.cos());
-            facets.push(Facet { angle: a.to_radians(), start: p, dir, normal, length: l, s0: s });
+            facets.push(Facet { angle: a.to_radians(), start: p, dir, normal, length: l, s0: s, mu: None });
             if l.is_finite() {
                 p += dir * l;
                 s += l;
@@ -170,6 +175,58 @@ impl Terrain {
             }
         }
         Ok(Self { facets })
+    }
+
+    /// The terrain with a friction patch: the stretch `[start_m, start_m + length_m]` of arc
+    /// length (m, from the start point) gets its own friction coefficient `mu`, across the full
+    /// width. Segments are split where the patch begins and ends (the pieces of a segment keep
+    /// its plane, so the surface is unchanged); an infinite single slope becomes three segments,
+    /// the last one [`PATCHED_OPEN_LENGTH`] long. Errors name the field for a patch that starts
+    /// behind the start point or ends beyond the profile.
+    pub fn with_friction_patch(&self, start_m: f64, length_m: f64, mu: f64) -> Result<Self, SimError> {
+        let end = start_m + length_m;
+        let cfg = |field, value, range| SimError::Config { field, value, range };
+        if !(start_m >= 0.0 && start_m.is_finite()) {
+            return Err(cfg("disturbances.friction_patch.start_m", start_m, "[0, 100] m (from the start point)"));
+        }
+        if !(length_m > 0.0 && mu > 0.0 && mu.is_finite()) {
+            return Err(cfg("disturbances.friction_patch.length_m", length_m, "(0, 100] m"));
+        }
+        let mut facets = self.facets.clone();
+        if let Some(last) = facets.last_mut() {
+            if !last.length.is_finite() {
+                last.length = PATCHED_OPEN_LENGTH;
+            }
+        }
+        let total: f64 = facets.iter().map(|f| f.length).sum();
+        if end > total {
+            return Err(cfg("disturbances.friction_patch.length_m", length_m, "a patch that ends on the terrain"));
+        }
+        for s in [start_m, end] {
+            let k = facets.iter().position(|f| s > f.s0 + 1e-12 && s < f.s0 + f.length - 1e-12);
+            if let Some(k) = k {
+                let f = facets[k];
+                let cut = s - f.s0;
+                facets[k].length = cut;
+                let rest = Facet { start: f.start + f.dir * cut, s0: s, length: f.length - cut, ..f };
+                facets.insert(k + 1, rest);
+            }
+        }
+        if facets.len() > MAX_SEGMENTS {
+            return Err(bad(MAX_SEGMENTS, "segments", facets.len() as f64, "at most 64 segments"));
+        }
+        for f in &mut facets {
+            let mid = f.s0 + 0.5 * f.length;
+            if mid > start_m && mid < end {
+                f.mu = Some(mu);
+            }
+        }
+        Ok(Self { facets })
+    }
+
+    /// The largest segment friction coefficient of a patch, if there is one.
+    pub fn max_mu(&self) -> Option<f64> {
+        self.facets.iter().filter_map(|f| f.mu).reduce(f64::max)
     }
 
     /// Whether this is one infinite slope.
@@ -300,6 +357,28 @@ mod tests {
         // behind the start, on the lead-in
         assert_eq!(t.locate(&Vector3::new(-0.3, 0.0, 0.2)).segment, 0);
         assert_eq!(t.prisms().len(), 2);
+    }
+
+    /// A patch splits the single slope into three coplanar segments, the middle one with its μ;
+    /// on a profile it splits the segment it starts in.
+    #[test]
+    fn friction_patch_splits_segments() {
+        let t = Terrain::single(45.0).with_friction_patch(0.6, 0.3, 0.4).unwrap();
+        let f = t.facets();
+        assert_eq!(f.len(), 3);
+        assert_eq!(f.iter().map(|f| f.mu).collect::<Vec<_>>(), vec![None, Some(0.4), None]);
+        assert!((f[1].s0 - 0.6).abs() < 1e-15 && (f[1].length - 0.3).abs() < 1e-12);
+        assert!(f.iter().all(|g| g.normal == Vector3::z() && g.angle == f[0].angle));
+        assert!((f[2].start - Vector3::new(0.9, 0.0, 0.0)).norm() < 1e-12);
+        assert_eq!(t.max_mu(), Some(0.4));
+        assert_eq!(t.locate(&Vector3::new(0.75, 0.0, 0.2)).segment, 1);
+        assert_eq!(t.prisms().len(), 3);
+        let t = Terrain::from_segments(&[[0.0, 0.5], [30.0, 2.0]]).unwrap().with_friction_patch(0.3, 0.4, 0.5).unwrap();
+        let mu: Vec<_> = t.facets().iter().map(|f| (f.angle.to_degrees().round(), f.length, f.mu)).collect();
+        assert_eq!(mu.len(), 4, "{mu:?}");
+        assert_eq!((mu[1].2, mu[2].2, mu[3].2), (Some(0.5), Some(0.5), None), "{mu:?}");
+        let e = Terrain::single(45.0).with_friction_patch(-0.1, 0.3, 0.4).unwrap_err().to_string();
+        assert!(e.contains("start_m"), "{e}");
     }
 
     #[test]
