@@ -137,6 +137,10 @@ pub struct Estimate {
     pub trust: [f64; N_LEGS],
     /// Feet whose stance measurements were used (trusted and consistent) this step.
     pub contact: [bool; N_LEGS],
+    /// Speed of each trusted (stance) foot against the body filter's predicted velocity this
+    /// step (m/s; 0 for feet in swing): a standing foot reads the filter's noise, a sliding one
+    /// its slip ([`crate::kf::BodyKf::foot_speeds`]).
+    pub foot_speed: [f64; N_LEGS],
     /// The body filter's foot positions (foot-ball centres) in O (m): the footholds of the
     /// standing feet, the kinematic feet of the others.
     pub feet_o: [Vector3<f64>; N_LEGS],
@@ -172,6 +176,7 @@ impl Default for Estimate {
             height: 0.0,
             trust: [0.0; N_LEGS],
             contact: [false; N_LEGS],
+            foot_speed: [0.0; N_LEGS],
             feet_o: [Vector3::zeros(); N_LEGS],
             foot_normals: [Vector3::z(); N_LEGS],
             foot_grounds: [None; N_LEGS],
@@ -437,6 +442,7 @@ impl Estimator {
         }
         self.fill(frame.t, &qh, &qhd, &gyro, trust);
         self.est.contact = accepted;
+        self.est.foot_speed = self.run.as_ref().map_or([0.0; N_LEGS], |r| r.kf.foot_speeds());
         Ok(&self.est)
     }
 

@@ -132,6 +132,9 @@ pub struct BodyKf {
     dv: Vector3<f64>,
     /// Which feet passed the gate in the last update.
     accepted: [bool; N_LEGS],
+    /// Each trusted foot's speed against the predicted body velocity in the last update (m/s);
+    /// 0 for untrusted feet.
+    foot_speed: [f64; N_LEGS],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -199,7 +202,15 @@ impl BodyKf {
         for i in 0..N_LEGS {
             p0[(F0 + i, F0 + i)] = k.sensor_foot_position * k.sensor_foot_position + 1e-6;
         }
-        Self { s: SettingsCache { k }, x, p_xy: p0, p_z: p0, dv: Vector3::zeros(), accepted: [false; N_LEGS] }
+        Self {
+            s: SettingsCache { k },
+            x,
+            p_xy: p0,
+            p_z: p0,
+            dv: Vector3::zeros(),
+            accepted: [false; N_LEGS],
+            foot_speed: [0.0; N_LEGS],
+        }
     }
 
     /// Body position (A axes, m).
@@ -225,6 +236,13 @@ impl BodyKf {
     /// Feet taken as standing still in the last update (trusted and consistent).
     pub fn accepted(&self) -> [bool; N_LEGS] {
         self.accepted
+    }
+
+    /// Speed of each trusted foot's contact point against the filter's predicted body velocity
+    /// in the last [`Self::update`] (m/s; 0 for feet out of stance): what the standing gate
+    /// ([`KfSettings::contact_speed`]) tests — a stance foot that slides shows here.
+    pub fn foot_speeds(&self) -> [f64; N_LEGS] {
+        self.foot_speed
     }
 
     /// Standard deviations of the position and velocity estimates (m, m/s), normal axis z.
@@ -273,7 +291,7 @@ impl BodyKf {
     /// Which trusted feet stand still: those whose implied body velocity `−w_i` is within
     /// `contact_speed` of the filter's `v̂`; if none is but some are trusted, the most consistent
     /// one if within four times that (a filter that has drifted must not lose every anchor).
-    fn standing(&self, feet: &[FootObservation; N_LEGS]) -> [bool; N_LEGS] {
+    fn standing(&mut self, feet: &[FootObservation; N_LEGS]) -> [bool; N_LEGS] {
         let v = self.velocity();
         let gate = self.s.k.contact_speed;
         let miss: [f64; N_LEGS] = core::array::from_fn(|i| {
@@ -283,6 +301,7 @@ impl BodyKf {
                 f64::INFINITY
             }
         });
+        self.foot_speed = miss.map(|m| if m.is_finite() { m } else { 0.0 });
         let mut ok = miss.map(|m| m <= gate);
         if !ok.iter().any(|&o| o) {
             let (best, m) =

@@ -22,6 +22,7 @@
 //! | [`estimator`] | the above in one step → [`Estimate`] (HROM state in Ŝ for the MPC) | |
 //! | [`plan`] | the active plan in fixed buffers, sampled with the planner's interpolant | paper Eq. 13 |
 //! | [`leg_control`] | stance GRF → torques through `J_cᵀ` + PD, swing foot PD, clamps | DESIGN §6 |
+//! | [`adapt`] | slip detection → online μ_plan; a reported thrust fault → the planner's T_max | |
 //!
 //! Frames: **O** odometry (gravity-aligned, z up, origin and yaw fixed at start-up), **Ŝ** the
 //! estimated slope frame (z along the ground normal, x up its steepest line), **b** body.
@@ -48,6 +49,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod adapt;
 pub mod attitude;
 pub mod error;
 pub mod estimator;
@@ -58,6 +60,7 @@ pub mod leg_control;
 pub mod plan;
 pub mod plane;
 
+pub use adapt::{AdaptSettings, FrictionAdaptSettings, FrictionAdapter, ThrustLimit};
 pub use error::OnboardError;
 pub use estimator::{Estimate, Estimator, EstimatorSettings};
 pub use frame::{ActuatorCommand, FrameLimits, ImuSample, LegJoints, SensorFrame, N_JOINTS};
@@ -83,6 +86,11 @@ pub struct OnboardSettings {
     pub thrust: bool,
     /// Largest time step between two frames accepted (s); a longer gap is a fault. Default 0.05.
     pub max_frame_gap_s: f64,
+    /// The friction coefficient the planner is configured with, μ_plan (–): where friction
+    /// adaptation starts and returns to. Default 0.7.
+    pub mu_plan: f64,
+    /// The answers to slips and thrust faults ([`adapt`]).
+    pub adaptation: AdaptSettings,
 }
 
 impl Default for OnboardSettings {
@@ -93,6 +101,8 @@ impl Default for OnboardSettings {
             foot_radius: 0.015,
             thrust: true,
             max_frame_gap_s: 0.05,
+            mu_plan: 0.7,
+            adaptation: AdaptSettings::default(),
         }
     }
 }
@@ -123,12 +133,16 @@ pub struct Onboard {
     frame_ok: bool,
     last_t: f64,
     has_output: bool,
+    friction: FrictionAdapter,
+    thrust_limit: ThrustLimit,
 }
 
 impl Onboard {
     /// Validates the settings and builds the controller for a robot with parameters `params`.
     pub fn new(settings: OnboardSettings, params: &Params) -> Result<Self, OnboardError> {
         error::check_range("max_frame_gap_s", settings.max_frame_gap_s, 1e-5, 10.0)?;
+        error::check_range("mu_plan", settings.mu_plan, 1e-3, 10.0)?;
+        settings.adaptation.validate()?;
         Ok(Self {
             settings,
             params: *params,
@@ -142,6 +156,8 @@ impl Onboard {
             frame_ok: false,
             last_t: 0.0,
             has_output: false,
+            friction: FrictionAdapter::new(settings.adaptation.friction, settings.mu_plan),
+            thrust_limit: ThrustLimit::new(&settings.adaptation, params.thrust_max),
         })
     }
 
@@ -176,6 +192,28 @@ impl Onboard {
         &self.legs
     }
 
+    /// μ_plan for the planner's next tick (–): the configured value, or lower after slips
+    /// ([`adapt::FrictionAdapter`]).
+    pub fn planner_mu(&self) -> f64 {
+        self.friction.mu()
+    }
+
+    /// T_max for the planner's next tick (N): the robot's, or lower after a reported thrust
+    /// fault ([`adapt::ThrustLimit`]).
+    pub fn planner_thrust_max(&self) -> f64 {
+        self.thrust_limit.thrust_max()
+    }
+
+    /// The propulsion unit reports the share of its thrust still available (–): a fan out.
+    pub fn report_thrust_capacity(&mut self, capacity: f64) {
+        self.thrust_limit.report(capacity);
+    }
+
+    /// The friction adapter (its slips and lowest μ_plan).
+    pub fn friction_adapter(&self) -> &FrictionAdapter {
+        &self.friction
+    }
+
     /// One millisecond: [`Self::observe`] the frame, then [`Self::act`] on the plan.
     pub fn step(&mut self, frame: &SensorFrame, plan: &ActivePlan) -> Step {
         match self.observe(frame, plan) {
@@ -201,6 +239,7 @@ impl Onboard {
         if let Err(e) = self.estimator.step(frame, &schedule) {
             return Err(self.count(e));
         }
+        self.friction.update(self.estimator.estimate());
         self.frame_ok = true;
         Ok(())
     }
