@@ -13,6 +13,7 @@
 //! metrics and the log take the plant's truth.
 use crate::controller::Controller;
 use crate::delayed_mpc::{copy_plan, DelayedMpc};
+use crate::faults::{PlanTiming, Robustness, World};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::summary::{RunRecord, Summary, TickStats};
@@ -69,7 +70,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         )?),
         None => None,
     };
-    let plant = Plant::with_terrain(scenario.plant_config(), scenario.terrain()?)?;
+    let plant = Plant::with_model(scenario.plant_config(), scenario.terrain()?, &scenario.disturbances.model)?;
     let mut recorder = writer.map(|w| Recorder::new(w, &plant, scenario.mu));
     if let Some(r) = recorder.as_mut() {
         r.set_config(serde_json::to_string(scenario).unwrap_or_default());
@@ -141,7 +142,7 @@ fn simulate(
     hooks: &RunHooks,
 ) -> Result<(Summary, End), RunError> {
     let wall = Instant::now();
-    let params = *plant.params();
+    let params = sc.nominal_params();
     let model = Model::new(params, plant.slope())?;
     let settings = sc.mpc_settings(&params);
     let g = settings.problem.gait;
@@ -154,11 +155,13 @@ fn simulate(
     let steps_per_mpc = sc.steps_per_mpc() as u64;
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
-    let mut metrics = Metrics::new(sc.mu, 3);
+    let mut metrics = Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
     let mut stats = TickStats::default();
     let mut steps: u64 = 0;
     let start = *plant.measurement();
     let fall = FallRule::new(sc);
+    let mut world = World::new(&sc.disturbances, sc.seed)?;
+    let mut timing = PlanTiming::new(&sc.disturbances.timing, sc.seed, dt);
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
     let input0 = ctl.start(&mut plant)?;
@@ -188,7 +191,10 @@ fn simulate(
                     if let Some(r) = rec.as_deref_mut() {
                         r.mpc(t_tick, &plan)?;
                     }
-                    active.activate(&plan, slope.unwrap_or(plant.slope()))?;
+                    let s = slope.unwrap_or(plant.slope());
+                    if timing.arrive(&plan, s, steps) {
+                        active.activate(&plan, s)?;
+                    }
                 }
                 mpc.submit(t, &input)?;
             } else {
@@ -198,11 +204,18 @@ fn simulate(
                 if let Some(r) = rec.as_deref_mut() {
                     r.mpc(t, &plan)?;
                 }
-                active.activate(&plan, slope.unwrap_or(plant.slope()))?;
+                let s = slope.unwrap_or(plant.slope());
+                if timing.arrive(&plan, s, steps) {
+                    active.activate(&plan, s)?;
+                }
             }
         }
+        if let Some((plan, s)) = timing.due(steps) {
+            active.activate(plan, s)?;
+        }
         let planned_stance = ctl.act(&plant, &active.onboard, &params, sc.thrust, &mut input)?;
-        plant.step(&input)?;
+        let applied = world.actuate(&mut plant, &input, &mut ctl);
+        plant.step(&applied)?;
         steps += 1;
         let meas = plant.measurement();
         metrics.update(meas, plant.applied(), planned_stance);
@@ -247,6 +260,7 @@ fn simulate(
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
         end: &end,
+        robustness: Robustness::record(sc, &plant, &world, &timing, &ctl),
     };
     Ok((Summary::assemble(record), end))
 }

@@ -20,6 +20,7 @@ pub(crate) struct KfController {
     sensors: SensorModel,
     pub(crate) errors: Option<EstimateErrors>,
     hold_s: f64,
+    thrust: bool,
 }
 
 /// The `truth` controller: the onboard leg controller on the true (or noisy) state; in
@@ -51,7 +52,7 @@ impl TruthController {
         };
         let mut x = State::zeros();
         plant.truth_estimate(&self.m, self.facet, &mut x)?;
-        Ok(MpcInput { x, slope, normals, grounds: None })
+        Ok(MpcInput { x, slope, normals, grounds: None, mu: None, thrust_max: None })
     }
 }
 
@@ -63,7 +64,8 @@ pub(crate) enum Controller {
 
 impl Controller {
     pub(crate) fn new(sc: &Scenario, plant: &Plant) -> Result<Self, RunError> {
-        let params = plant.params();
+        // the controller's model is the nominal one: a plant with a model error does not tell it
+        let params = &sc.nominal_params();
         let foot_radius = plant.config().foot_radius;
         let kf = || -> Result<Box<KfController>, RunError> {
             let settings = OnboardSettings {
@@ -71,6 +73,8 @@ impl Controller {
                 leg_control: sc.leg_control,
                 foot_radius,
                 thrust: sc.thrust,
+                mu_plan: sc.mu_plan,
+                adaptation: sc.adaptation,
                 ..OnboardSettings::default()
             };
             Ok(Box::new(KfController {
@@ -78,6 +82,7 @@ impl Controller {
                 sensors: SensorModel::new(sc.sensors, sc.seed)?,
                 errors: None,
                 hold_s: sc.startup_hold_s,
+                thrust: sc.thrust,
             }))
         };
         let truth = |shadow| -> Result<Self, RunError> {
@@ -172,6 +177,14 @@ impl Controller {
         }
     }
 
+    /// The propulsion unit reports the share of its thrust still available (`kf` mode: the
+    /// onboard controller hears it; `truth` mode has no answers).
+    pub(crate) fn report_thrust_capacity(&mut self, capacity: f64) {
+        if let Controller::Kf(c) = self {
+            c.onboard.report_thrust_capacity(capacity);
+        }
+    }
+
     /// The onboard estimator's parts, if one runs (`kf`, or alongside in `shadow`).
     pub(crate) fn kf(&self) -> Option<&KfController> {
         match self {
@@ -213,6 +226,8 @@ impl KfController {
             slope: Some(e.slope),
             normals: Some(e.foot_normals),
             grounds: Some(e.foot_grounds),
+            mu: Some(self.onboard.planner_mu()),
+            thrust_max: self.thrust.then(|| self.onboard.planner_thrust_max()),
         }
     }
 

@@ -23,6 +23,10 @@ pub struct MpcInput {
     pub normals: Option<[nalgebra::Vector3<f64>; hrom::N_LEGS]>,
     /// Each foot's own ground (point, normal) where it is not the plane; `None`: keep the last.
     pub grounds: Option<[colloc::FootGround; hrom::N_LEGS]>,
+    /// μ_plan to plan with (the controller's friction adaptation); `None`: keep the last.
+    pub mu: Option<f64>,
+    /// T_max to plan with (a thrust fault the controller knows of); `None`: keep the last.
+    pub thrust_max: Option<f64>,
 }
 
 /// One request: plan from `input` at time `t` (s).
@@ -74,6 +78,12 @@ impl DelayedMpc {
                     }
                     if let Some(g) = &job.input.grounds {
                         mpc.set_foot_grounds(g)?;
+                    }
+                    if let Some(mu) = job.input.mu {
+                        mpc.set_mu(mu)?;
+                    }
+                    if let Some(t) = job.input.thrust_max {
+                        mpc.set_thrust_max(t)?;
                     }
                     let plan = mpc.tick(job.t, &job.input.x)?;
                     let mut slot = out.lock().unwrap_or_else(|p| p.into_inner());

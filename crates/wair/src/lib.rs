@@ -16,15 +16,18 @@
 //! println!("climbed {:.2} m", out.summary.climbed_m);
 //! # Ok::<(), wair::RunError>(())
 //! ```
+pub mod campaign;
 pub mod closed_loop;
 mod controller;
 pub mod delayed_mpc;
+pub mod faults;
 pub mod recorder;
 pub mod scenario;
 pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};
 pub use scenario::{Estimator, GaitKind, OutputConfig, Scenario};
+pub use faults::Robustness;
 pub use summary::Summary;
 
 /// What can stop a run before it starts or abort it: bad configuration, solver setup, plant

@@ -10,7 +10,7 @@ use crate::RunError;
 use colloc::{GaitSchedule, MpcSettings};
 use onboard::{EstimatorSettings, LegControllerConfig};
 use serde::{Deserialize, Serialize};
-use sim::{PlantConfig, Robot, SensorConfig, Terrain, TerrainConfig};
+use sim::{DisturbanceConfig, PlantConfig, Robot, SensorConfig, Terrain, TerrainConfig};
 use std::path::PathBuf;
 
 /// Gait of the scenario.
@@ -183,6 +183,12 @@ pub struct Scenario {
     /// infinite slope of `slope_deg`. With segments, `slope_deg` is the first segment's angle and
     /// `distance_m` is measured along the surface.
     pub terrain: TerrainConfig,
+    /// Disturbances and faults of the simulated world (pushes, model error, a friction patch,
+    /// thrust, motors, MPC timing; [`sim::disturbance`]). Empty (default): none.
+    pub disturbances: DisturbanceConfig,
+    /// The controller's answers (`kf` mode): friction adaptation, thrust-fault limit
+    /// ([`onboard::adapt`]).
+    pub adaptation: onboard::AdaptSettings,
 }
 
 impl Default for Scenario {
@@ -212,6 +218,8 @@ impl Default for Scenario {
             sensors: SensorConfig::default(),
             estimation: EstimatorSettings::default(),
             terrain: TerrainConfig::default(),
+            disturbances: DisturbanceConfig::default(),
+            adaptation: onboard::AdaptSettings::default(),
         }
     }
 }
@@ -230,7 +238,7 @@ fn default_mpc() -> MpcSettings {
 }
 
 /// Recursively replaces the entries of `base` by those of `top` (tables merge, values replace).
-fn overlay(base: &mut toml::Table, top: toml::Table) {
+pub(crate) fn overlay(base: &mut toml::Table, top: toml::Table) {
     for (k, v) in top {
         match (base.get_mut(&k), v) {
             (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
@@ -302,11 +310,21 @@ impl Scenario {
 
     /// The terrain: the configured profile, or the infinite slope of `slope_deg`.
     pub fn terrain(&self) -> Result<Terrain, RunError> {
-        if self.terrain.segments.is_empty() {
-            Ok(Terrain::single(self.slope_deg))
+        let t = if self.terrain.segments.is_empty() {
+            Terrain::single(self.slope_deg)
         } else {
-            Ok(Terrain::from_segments(&self.terrain.segments)?)
+            Terrain::from_segments(&self.terrain.segments)?
+        };
+        match &self.disturbances.friction_patch {
+            Some(p) => Ok(t.with_friction_patch(p.start_m, p.length_m, p.mu)?),
+            None => Ok(t),
         }
+    }
+
+    /// The parameters the controller (estimator, legs, MPC) is built from: the nominal robot
+    /// of [`Self::plant_config`], whatever `[disturbances.model]` does to the plant.
+    pub fn nominal_params(&self) -> hrom::Params {
+        self.plant_config().params()
     }
 
     /// Physics steps per MPC period.
@@ -428,6 +446,8 @@ impl Scenario {
         self.leg_control.validate()?;
         self.sensors.validate()?;
         self.estimation.validate()?;
+        self.disturbances.validate()?;
+        self.adaptation.validate()?;
         if self.estimator != Estimator::Truth && self.plant.noise.is_active() {
             return Err(RunError::Config(
                 "plant.noise (white noise on the true state) applies to estimator = \"truth\" only; \

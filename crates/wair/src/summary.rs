@@ -116,6 +116,9 @@ pub struct Summary {
     pub elevation_gain_m: f64,
     /// Per terrain segment the robot reached (one row on a single slope).
     pub segments: Vec<SegmentRow>,
+    /// Disturbances applied and the controller's answers ([`crate::faults`]).
+    #[serde(default)]
+    pub robustness: crate::faults::Robustness,
 }
 
 /// What the run did on one terrain segment.
@@ -181,6 +184,7 @@ pub(crate) struct RunRecord<'a> {
     pub(crate) init_ms: f64,
     pub(crate) wall_s: f64,
     pub(crate) end: &'a End,
+    pub(crate) robustness: crate::faults::Robustness,
 }
 
 /// The `q`-quantile (0–1) of `v` (sorted in place), nearest rank; 0 for an empty slice.
@@ -289,6 +293,7 @@ impl Summary {
                     thrust_share: g.thrust_sum / g.steps.max(1) as f64 / weight,
                 })
                 .collect(),
+            robustness: r.robustness,
             worst_stances: worst
                 .iter()
                 .take(3)
