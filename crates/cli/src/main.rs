@@ -1,7 +1,8 @@
-//! `wair-cli`: the command line of wair — simulate, sweep, plan, model, report.
+//! `wair-cli`: the command line of wair — simulate, sweep, campaign, plan, model, report.
 //!
 //! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O), 2 bad input (config,
 //! flags, JSON), reported with the name of the offending field or path.
+mod campaign;
 mod model;
 mod plan;
 mod report;
@@ -24,6 +25,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run closed-loop climbs over several slopes in parallel; table as stdout, CSV and JSON.
     Sweep(simulate::SweepArgs),
+    /// Run a campaign (slopes × cases × variants × seeds from a spec), resumable and shardable;
+    /// `campaign merge DIR… --out TABLE` tabulates success rates.
+    Campaign(campaign::CampaignArgs),
     /// Solve one open-loop trajectory optimisation from standing still.
     Plan(plan::PlanArgs),
     /// Evaluate the reduced-order model HROM (f_ROM, feet, ground model, Jacobians) from JSON.
@@ -45,6 +49,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(a),
         Command::Sweep(a) => simulate::sweep(a),
+        Command::Campaign(a) => campaign::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Model(cmd) => model::run(cmd),
         Command::Config(a) => simulate::config(a),

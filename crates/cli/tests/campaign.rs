@@ -1,0 +1,185 @@
+//! `wair-cli campaign`: sharded in 4 and merged equals the unsharded table byte for byte; a
+//! campaign killed (SIGKILL) or interrupted (SIGINT) mid-way leaves only valid JSON and, rerun,
+//! gives the same table; bad specs fail with exit code 2 naming the field.
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// 2 cases × 2 variants × 3 seeds of a 0.4 s run at 45°: 12 runs of ≈ 0.2 s each.
+const SPEC: &str = r#"
+name = "test"
+[base]
+duration_s = 0.4
+distance_m = 0.03
+[cases.nominal]
+[cases.push]
+disturbances.pushes = [{ impulse_ns = 2.0, direction = "lateral", t_s = 0.1 }]
+disturbances.push_jitter = { time_s = 0.05, direction_deg = 20.0 }
+[variants.off]
+adaptation = { friction = { enabled = false }, thrust_fault = false }
+[variants.on]
+[[grid]]
+slopes = [45.0]
+seeds = 3
+cases = ["nominal", "push"]
+"#;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wair-campaign-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(o: Output) -> Output {
+    assert!(o.status.success(), "{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn campaign(spec: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut c = bin();
+    c.args(["campaign", "--quiet", "--jobs", "2", "--spec"]).arg(spec).arg("--out").arg(out).args(extra);
+    c.output().unwrap()
+}
+
+fn spawn(spec: &Path, out: &Path) -> Child {
+    bin()
+        .args(["campaign", "--quiet", "--jobs", "1", "--spec"])
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn merge(dirs: &[&Path], table: &Path) -> [Vec<u8>; 3] {
+    let mut c = bin();
+    c.args(["campaign", "merge"]).args(dirs).arg("--out").arg(table);
+    ok(c.output().unwrap());
+    ["csv", "json", "md"].map(|e| std::fs::read(table.with_extension(e)).unwrap())
+}
+
+fn records(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir.join("runs"))
+        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "json")).collect())
+        .unwrap_or_default()
+}
+
+/// Every `.json` under `runs/` and `work/` parses (partial files have another name).
+fn all_json_valid(dir: &Path) -> usize {
+    let mut n = 0;
+    for sub in ["runs", "work"] {
+        for e in std::fs::read_dir(dir.join(sub)).unwrap().flatten() {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "json") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                serde_json::from_str::<serde_json::Value>(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// Starts a campaign, waits for its first record, stops it with `signal`, checks what it left.
+fn stop_midway(spec: &Path, out: &Path, signal: &str) {
+    let mut child = spawn(spec, out);
+    let start = Instant::now();
+    while records(out).is_empty() && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "a stopped campaign must not exit 0");
+    let done = records(out).len();
+    assert!((1..12).contains(&done), "{signal}: {done} of 12 runs done when stopped");
+    assert!(all_json_valid(out) >= done);
+}
+
+#[test]
+fn sharded_interrupted_and_resumed_campaigns_give_the_same_table() {
+    let root = tmp("main");
+    let spec = root.join("spec.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+
+    // unsharded, in one go
+    let whole = root.join("whole");
+    let out = ok(campaign(&spec, &whole, &[]));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("| 45° | push | on | 3 |"));
+    assert_eq!(records(&whole).len(), 12);
+    let want = merge(&[&whole], &root.join("whole-table"));
+    // the campaign's own table is the merged one
+    assert_eq!(std::fs::read(whole.join("table.md")).unwrap(), want[2]);
+
+    // four shards into one directory, then merged; and into four directories
+    let shared = root.join("shared");
+    let mut dirs = Vec::new();
+    for i in 0..4 {
+        ok(campaign(&spec, &shared, &["--shard", &format!("{i}/4")]));
+        let d = root.join(format!("shard{i}"));
+        ok(campaign(&spec, &d, &["--shard", &format!("{i}/4")]));
+        assert_eq!(records(&d).len(), 3);
+        dirs.push(d);
+    }
+    assert_eq!(merge(&[&shared], &root.join("shared-table")), want, "sharded into one directory");
+    let refs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    assert_eq!(merge(&refs, &root.join("sharded-table")), want, "sharded into four directories");
+
+    // killed mid-campaign, rerun: the same table; a rerun of a finished campaign runs nothing
+    for (signal, name) in [("-KILL", "killed"), ("-INT", "interrupted")] {
+        let d = root.join(name);
+        stop_midway(&spec, &d, signal);
+        let out = ok(campaign(&spec, &d, &[]));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains(" 0 done before"), "{name}: the rerun skipped nothing: {err}");
+        assert_eq!(merge(&[&d], &root.join(format!("{name}-table"))), want, "{name}");
+    }
+    let out = ok(campaign(&spec, &whole, &[]));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("12 done before, 0 to run"));
+
+    // the table: Wilson interval of 3 of 3 successes is [43.8 %, 100 %]
+    let table: serde_json::Value = serde_json::from_slice(&want[1]).unwrap();
+    let cells = table["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 4);
+    for c in cells {
+        assert_eq!(c["runs"], 3);
+        let k = c["successes"].as_u64().unwrap();
+        assert!(k <= 3);
+        if k == 3 {
+            assert!((c["ci_low"].as_f64().unwrap() - 0.4385).abs() < 1e-3, "{c}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn bad_specs_fail_naming_the_field() {
+    let root = tmp("bad");
+    let cases = [
+        (SPEC.replace("cases = [\"nominal\", \"push\"]", "cases = [\"nominal\", \"shove\"]"), "unknown case \"shove\""),
+        ("name = \"empty\"\n[cases.nominal]\n".to_string(), "grid is empty"),
+        (SPEC.replace("impulse_ns = 2.0", "impulse_ns = -2.0"), "disturbances.pushes[0].impulse_ns"),
+        (
+            SPEC.replace("[cases.nominal]", "[cases.nominal]\ndisturbances.thrust = { capacity = 1.25 }"),
+            "disturbances.thrust.capacity",
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let spec = root.join(format!("bad{i}.toml"));
+        std::fs::write(&spec, text).unwrap();
+        let o = campaign(&spec, &root.join(format!("out{i}")), &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{want}: {err}");
+        assert!(err.contains(want), "expected {want:?} in: {err}");
+    }
+    let o = bin().args(["campaign", "merge"]).arg(root.join("nowhere")).arg("--out").arg(root.join("t")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("spec.toml"));
+    let _ = std::fs::remove_dir_all(&root);
+}
