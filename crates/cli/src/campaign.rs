@@ -121,13 +121,16 @@ pub fn run(a: CampaignArgs) -> Result<()> {
     }
     let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(mine.len() as u64) };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs, eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs, eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_position(skipped);
     let (ok, failed, interrupted) = (AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0));
     let write_errors = std::sync::Mutex::new(Vec::new());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().context("building the thread pool")?;
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(jobs).build().context("building the thread pool")?;
     let start = Instant::now();
     pool.install(|| {
         todo.par_iter().for_each(|run| {
@@ -189,7 +192,10 @@ pub fn run(a: CampaignArgs) -> Result<()> {
         if table.complete() {
             let paths = table.write(&out.join("table"))?;
             print!("{}", table.markdown());
-            println!("table: {}", paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+            println!(
+                "table: {}",
+                paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            );
         }
     }
     Ok(())

@@ -36,7 +36,12 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     o
 }
 
@@ -67,7 +72,9 @@ fn merge(dirs: &[&Path], table: &Path) -> [Vec<u8>; 3] {
 
 fn records(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir.join("runs"))
-        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "json")).collect())
+        .map(|rd| {
+            rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "json")).collect()
+        })
         .unwrap_or_default()
 }
 
@@ -79,7 +86,8 @@ fn all_json_valid(dir: &Path) -> usize {
             let p = e.path();
             if p.extension().is_some_and(|x| x == "json") {
                 let text = std::fs::read_to_string(&p).unwrap();
-                serde_json::from_str::<serde_json::Value>(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                serde_json::from_str::<serde_json::Value>(&text)
+                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
                 n += 1;
             }
         }
@@ -162,7 +170,10 @@ fn sharded_interrupted_and_resumed_campaigns_give_the_same_table() {
 fn bad_specs_fail_naming_the_field() {
     let root = tmp("bad");
     let cases = [
-        (SPEC.replace("cases = [\"nominal\", \"push\"]", "cases = [\"nominal\", \"shove\"]"), "unknown case \"shove\""),
+        (
+            SPEC.replace("cases = [\"nominal\", \"push\"]", "cases = [\"nominal\", \"shove\"]"),
+            "unknown case \"shove\"",
+        ),
         ("name = \"empty\"\n[cases.nominal]\n".to_string(), "grid is empty"),
         (SPEC.replace("impulse_ns = 2.0", "impulse_ns = -2.0"), "disturbances.pushes[0].impulse_ns"),
         (
@@ -178,7 +189,13 @@ fn bad_specs_fail_naming_the_field() {
         assert_eq!(o.status.code(), Some(2), "{want}: {err}");
         assert!(err.contains(want), "expected {want:?} in: {err}");
     }
-    let o = bin().args(["campaign", "merge"]).arg(root.join("nowhere")).arg("--out").arg(root.join("t")).output().unwrap();
+    let o = bin()
+        .args(["campaign", "merge"])
+        .arg(root.join("nowhere"))
+        .arg("--out")
+        .arg(root.join("t"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("spec.toml"));
     let _ = std::fs::remove_dir_all(&root);

@@ -142,7 +142,11 @@ impl Mpc {
             });
         }
         if !(thrust_max > 0.0 && thrust_max <= 1e4) {
-            return Err(CollocError::OutOfRange { field: "thrust_max", value: thrust_max, allowed: "(0, 1e4] N" });
+            return Err(CollocError::OutOfRange {
+                field: "thrust_max",
+                value: thrust_max,
+                allowed: "(0, 1e4] N",
+            });
         }
         self.scp.hz.ps.thrust_max = thrust_max;
         self.settings.problem.thrust_max = thrust_max;

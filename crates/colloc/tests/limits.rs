@@ -84,7 +84,9 @@ fn lower_mu_and_thrust_limit_are_respected_without_rebuilding() {
         assert_eq!(mpc.structures_built(), built, "{f:?}: a value change rebuilt a structure");
         assert_eq!((mpc.mu(), mpc.thrust_max()), (0.4, 50.0));
         let (cone, thrust) = extremes(plans.last().unwrap());
-        println!("{f:?}: max cone ratio {cone0:.3} at mu 0.7 -> {cone:.3} at mu 0.4, max thrust {thrust:.1} N");
+        println!(
+            "{f:?}: max cone ratio {cone0:.3} at mu 0.7 -> {cone:.3} at mu 0.4, max thrust {thrust:.1} N"
+        );
         assert!(cone <= 0.4 * (1.0 + 1e-3) + 1e-6, "{f:?}: {cone}");
         assert!(thrust <= 50.0 * (1.0 + 1e-3), "{f:?}: {thrust}");
         // a planner built with those values uses its cone as far

@@ -221,7 +221,13 @@ mod tests {
     use super::*;
 
     fn est(t: f64, speed: f64) -> Estimate {
-        Estimate { t, ready: true, trust: [1.0, 0.0, 0.0, 1.0], foot_speed: [speed, 0.0, 0.0, 0.02], ..Default::default() }
+        Estimate {
+            t,
+            ready: true,
+            trust: [1.0, 0.0, 0.0, 1.0],
+            foot_speed: [speed, 0.0, 0.0, 0.02],
+            ..Default::default()
+        }
     }
 
     #[test]

@@ -342,7 +342,13 @@ impl DisturbanceConfig {
         check_range("disturbances.thrust.capacity", t.capacity, 0.0, 1.0, "[0, 1] (share of the limit)")?;
         check_range("disturbances.thrust.fault_t_s", t.fault_t_s, 0.0, 600.0, "[0, 600] s")?;
         check_range("disturbances.thrust.lag_s", t.lag_s, 0.0, 1.0, "[0, 1] s")?;
-        check_range("disturbances.thrust.direction_error_deg", t.direction_error_deg, -45.0, 45.0, "[-45, 45] deg")?;
+        check_range(
+            "disturbances.thrust.direction_error_deg",
+            t.direction_error_deg,
+            -45.0,
+            45.0,
+            "[-45, 45] deg",
+        )?;
         let m = &self.motors;
         if let Some(l) = m.torque_limit_nm {
             if !(l > 0.0 && l <= 1e3) {
@@ -355,7 +361,13 @@ impl DisturbanceConfig {
         }
         if let Some(js) = &m.joint {
             check_range("disturbances.motors.joint.leg", js.leg as f64, 0.0, 3.0, "0 FR, 1 FL, 2 HR, 3 HL")?;
-            check_range("disturbances.motors.joint.joint", js.joint as f64, 0.0, 2.0, "0 frontal, 1 sagittal, 2 knee")?;
+            check_range(
+                "disturbances.motors.joint.joint",
+                js.joint as f64,
+                0.0,
+                2.0,
+                "0 frontal, 1 sagittal, 2 knee",
+            )?;
             check_range("disturbances.motors.joint.scale", js.scale, 0.0, 2.0, "[0, 2]")?;
         }
         check_range("disturbances.motors.lag_s", m.lag_s, 0.0, 1.0, "[0, 1] s")?;
@@ -538,13 +550,18 @@ mod tests {
 
     #[test]
     fn bad_values_name_the_field() {
-        let e = toml::from_str::<DisturbanceConfig>("[[pushes]]\nimpulse_ns = 1.0\n[[pushes]]\nimpulse_ns = -2.0\n")
+        let e = toml::from_str::<DisturbanceConfig>(
+            "[[pushes]]\nimpulse_ns = 1.0\n[[pushes]]\nimpulse_ns = -2.0\n",
+        )
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("disturbances.pushes[1].impulse_ns") && e.contains("-2"), "{e}");
+        let e = toml::from_str::<DisturbanceConfig>("[thrust]\ncapacity = 1.5\n")
             .unwrap()
             .validate()
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("disturbances.pushes[1].impulse_ns") && e.contains("-2"), "{e}");
-        let e = toml::from_str::<DisturbanceConfig>("[thrust]\ncapacity = 1.5\n").unwrap().validate().unwrap_err();
+            .unwrap_err();
         assert!(e.to_string().contains("disturbances.thrust.capacity"), "{e}");
         let e = toml::from_str::<DisturbanceConfig>("[model]\ntorso_mass_scale = 0.0\n").unwrap().validate();
         assert!(e.unwrap_err().to_string().contains("torso_mass_scale"));
@@ -597,7 +614,8 @@ mod tests {
             ..Default::default()
         };
         let mut d = Disturbances::new(&cfg, 0).unwrap();
-        let u = d.actuate(&mut plant, &PlantInput { thrust: Vector3::new(0.0, 0.0, 10.0), ..Default::default() });
+        let u =
+            d.actuate(&mut plant, &PlantInput { thrust: Vector3::new(0.0, 0.0, 10.0), ..Default::default() });
         assert!((u.thrust.z - 10.0 * 10f64.to_radians().cos()).abs() < 1e-9);
         assert!((u.thrust.norm() - 10.0).abs() < 1e-9);
     }
@@ -606,7 +624,12 @@ mod tests {
     #[test]
     fn pushes_and_their_jitter() {
         let cfg = DisturbanceConfig {
-            pushes: vec![Push { impulse_ns: 2.0, direction: PushDirection::Lateral, t_s: 1.0, duration_s: 0.1 }],
+            pushes: vec![Push {
+                impulse_ns: 2.0,
+                direction: PushDirection::Lateral,
+                t_s: 1.0,
+                duration_s: 0.1,
+            }],
             push_jitter: PushJitter { time_s: 0.5, direction_deg: 20.0 },
             ..Default::default()
         };

@@ -187,7 +187,11 @@ impl Terrain {
         let end = start_m + length_m;
         let cfg = |field, value, range| SimError::Config { field, value, range };
         if !(start_m >= 0.0 && start_m.is_finite()) {
-            return Err(cfg("disturbances.friction_patch.start_m", start_m, "[0, 100] m (from the start point)"));
+            return Err(cfg(
+                "disturbances.friction_patch.start_m",
+                start_m,
+                "[0, 100] m (from the start point)",
+            ));
         }
         if !(length_m > 0.0 && mu > 0.0 && mu.is_finite()) {
             return Err(cfg("disturbances.friction_patch.length_m", length_m, "(0, 100] m"));
@@ -200,7 +204,11 @@ impl Terrain {
         }
         let total: f64 = facets.iter().map(|f| f.length).sum();
         if end > total {
-            return Err(cfg("disturbances.friction_patch.length_m", length_m, "a patch that ends on the terrain"));
+            return Err(cfg(
+                "disturbances.friction_patch.length_m",
+                length_m,
+                "a patch that ends on the terrain",
+            ));
         }
         for s in [start_m, end] {
             let k = facets.iter().position(|f| s > f.s0 + 1e-12 && s < f.s0 + f.length - 1e-12);
@@ -373,7 +381,10 @@ mod tests {
         assert_eq!(t.max_mu(), Some(0.4));
         assert_eq!(t.locate(&Vector3::new(0.75, 0.0, 0.2)).segment, 1);
         assert_eq!(t.prisms().len(), 3);
-        let t = Terrain::from_segments(&[[0.0, 0.5], [30.0, 2.0]]).unwrap().with_friction_patch(0.3, 0.4, 0.5).unwrap();
+        let t = Terrain::from_segments(&[[0.0, 0.5], [30.0, 2.0]])
+            .unwrap()
+            .with_friction_patch(0.3, 0.4, 0.5)
+            .unwrap();
         let mu: Vec<_> = t.facets().iter().map(|f| (f.angle.to_degrees().round(), f.length, f.mu)).collect();
         assert_eq!(mu.len(), 4, "{mu:?}");
         assert_eq!((mu[1].2, mu[2].2, mu[3].2), (Some(0.5), Some(0.5), None), "{mu:?}");

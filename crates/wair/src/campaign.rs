@@ -172,11 +172,15 @@ impl Campaign {
     pub fn parse(text: &str) -> Result<Self, RunError> {
         let spec: SpecFile = toml::from_str(text).map_err(|e| cfg(format!("campaign spec: {e}")))?;
         if spec.grid.is_empty() {
-            return Err(cfg("campaign spec: grid is empty: add a [[grid]] entry with slopes, seeds and cases".into()));
+            return Err(cfg(
+                "campaign spec: grid is empty: add a [[grid]] entry with slopes, seeds and cases".into(),
+            ));
         }
         for name in spec.cases.keys().chain(spec.variants.keys()) {
             if !valid_name(name) {
-                return Err(cfg(format!("campaign spec: name {name:?}: use letters, digits, `_`, `-` and `.` only")));
+                return Err(cfg(format!(
+                    "campaign spec: name {name:?}: use letters, digits, `_`, `-` and `.` only"
+                )));
             }
         }
         let default_variant = [("default".to_string(), toml::Table::new())].into_iter().collect();
@@ -204,7 +208,11 @@ impl Campaign {
             for c in &entry.cases {
                 if !spec.cases.contains_key(c) {
                     let known: Vec<&str> = spec.cases.keys().map(String::as_str).collect();
-                    return Err(cfg(format!("{}: unknown case {c:?} (defined: {})", field("cases"), known.join(", "))));
+                    return Err(cfg(format!(
+                        "{}: unknown case {c:?} (defined: {})",
+                        field("cases"),
+                        known.join(", ")
+                    )));
                 }
             }
             for v in &names {
@@ -223,7 +231,8 @@ impl Campaign {
                 }
                 for case in &entry.cases {
                     for variant in &names {
-                        let cell = Cell { slope: slope_name(slope), case: case.clone(), variant: variant.clone() };
+                        let cell =
+                            Cell { slope: slope_name(slope), case: case.clone(), variant: variant.clone() };
                         if !seen.insert(cell.clone()) {
                             return Err(cfg(format!(
                                 "{}: cell {}° / {case} / {variant} is already in the grid",
@@ -363,7 +372,15 @@ pub fn result_of(run: &Run, out: Result<Summary, RunError>) -> RunResult {
         Ok(s) => (s.reached_distance && !s.fell, None, Some(s)),
         Err(e) => (false, Some(e.to_string()), None),
     };
-    RunResult { id: run.id.clone(), cell: run.cell.clone(), seed: run.seed, scenario_hash: run.hash.clone(), success, error, summary }
+    RunResult {
+        id: run.id.clone(),
+        cell: run.cell.clone(),
+        seed: run.seed,
+        scenario_hash: run.hash.clone(),
+        success,
+        error,
+        summary,
+    }
 }
 
 /// Wilson score interval of `k` successes in `n` trials at z = 1.96 (95 %): `(low, high)`.
@@ -483,8 +500,9 @@ pub struct Timing {
 pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
     let first = dirs.first().ok_or_else(|| cfg("campaign merge: no directory given".into()))?;
     let spec_of = |d: &Path| {
-        std::fs::read_to_string(d.join("spec.toml"))
-            .map_err(|e| cfg(format!("campaign merge: {}: {e} (not a campaign directory?)", d.join("spec.toml").display())))
+        std::fs::read_to_string(d.join("spec.toml")).map_err(|e| {
+            cfg(format!("campaign merge: {}: {e} (not a campaign directory?)", d.join("spec.toml").display()))
+        })
     };
     let text = spec_of(first)?;
     for d in &dirs[1..] {
@@ -569,7 +587,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
     if timing.runs > 0 {
         timing.wall_mean_s = timing.wall_sum_s / timing.runs as f64;
     }
-    let table = Table { name: c.spec.name.clone(), expected: c.runs.len() as u64, runs: by_id.len() as u64, cells };
+    let table =
+        Table { name: c.spec.name.clone(), expected: c.runs.len() as u64, runs: by_id.len() as u64, cells };
     Ok((c, table, timing))
 }
 
@@ -595,7 +614,11 @@ impl Table {
         );
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &self.cells {
-            let runs = if r.runs == r.expected { format!("{}", r.runs) } else { format!("{} of {}", r.runs, r.expected) };
+            let runs = if r.runs == r.expected {
+                format!("{}", r.runs)
+            } else {
+                format!("{} of {}", r.runs, r.expected)
+            };
             s.push_str(&format!(
                 "| {}° | {} | {} | {} | {:.0} % | {:.0}–{:.0} % | {:.1} / {:.1} | {:.1} % | {:.2} % | {:.2} | {} |\n",
                 r.cell.slope,
@@ -653,7 +676,8 @@ impl Table {
         for (ext, text) in [("csv", self.csv()), ("json", json), ("md", self.markdown())] {
             let p = stem.with_extension(ext);
             if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(d).map_err(|e| RunError::Summary { path: d.to_path_buf(), source: e })?;
+                std::fs::create_dir_all(d)
+                    .map_err(|e| RunError::Summary { path: d.to_path_buf(), source: e })?;
             }
             write_atomic(&p, &text).map_err(|e| RunError::Summary { path: p.clone(), source: e })?;
             out.push(p);

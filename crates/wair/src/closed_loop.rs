@@ -70,7 +70,8 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         )?),
         None => None,
     };
-    let plant = Plant::with_model(scenario.plant_config(), scenario.terrain()?, &scenario.disturbances.model)?;
+    let plant =
+        Plant::with_model(scenario.plant_config(), scenario.terrain()?, &scenario.disturbances.model)?;
     let mut recorder = writer.map(|w| Recorder::new(w, &plant, scenario.mu));
     if let Some(r) = recorder.as_mut() {
         r.set_config(serde_json::to_string(scenario).unwrap_or_default());
@@ -155,7 +156,8 @@ fn simulate(
     let steps_per_mpc = sc.steps_per_mpc() as u64;
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
-    let mut metrics = Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
+    let mut metrics =
+        Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
     let mut stats = TickStats::default();
     let mut steps: u64 = 0;
     let start = *plant.measurement();

@@ -30,7 +30,12 @@ impl World {
 
     /// What the plant gets for the controller's command `cmd` this step (pushes set on the
     /// plant, actuator faults applied); a thrust fault is reported to `ctl` once, when it occurs.
-    pub(crate) fn actuate(&mut self, plant: &mut Plant, cmd: &PlantInput, ctl: &mut Controller) -> PlantInput {
+    pub(crate) fn actuate(
+        &mut self,
+        plant: &mut Plant,
+        cmd: &PlantInput,
+        ctl: &mut Controller,
+    ) -> PlantInput {
         if self.d.is_nominal() {
             return *cmd;
         }

@@ -26,8 +26,8 @@ pub mod scenario;
 pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};
-pub use scenario::{Estimator, GaitKind, OutputConfig, Scenario};
 pub use faults::Robustness;
+pub use scenario::{Estimator, GaitKind, OutputConfig, Scenario};
 pub use summary::Summary;
 
 /// What can stop a run before it starts or abort it: bad configuration, solver setup, plant
