@@ -14,7 +14,8 @@
 //!   out: its ESC telemetry), the planner's T_max becomes `capacity · T_max · thrust_margin`, so
 //!   the plans ask the fans only for what they can still give.
 //!
-//! Each is switched by its own `enabled` flag. With nothing to answer — no slip, no fault — the
+//! Each is switched by its own `enabled` flag; friction adaptation acts only with thrusters on
+//! ([`crate::OnboardSettings::thrust`]). With nothing to answer — no slip, no fault — the
 //! values are the configured ones exactly, and the planner's numbers do not change.
 use crate::error::{check_range, OnboardError};
 use crate::estimator::Estimate;

@@ -89,7 +89,8 @@ pub struct OnboardSettings {
     /// The friction coefficient the planner is configured with, μ_plan (–): where friction
     /// adaptation starts and returns to. Default 0.7.
     pub mu_plan: f64,
-    /// The answers to slips and thrust faults ([`adapt`]).
+    /// The answers to slips and thrust faults ([`adapt`]). Friction adaptation acts only with
+    /// `thrust` (without thrusters a lower μ_plan has nothing to hand the load to).
     pub adaptation: AdaptSettings,
 }
 
@@ -156,7 +157,16 @@ impl Onboard {
             frame_ok: false,
             last_t: 0.0,
             has_output: false,
-            friction: FrictionAdapter::new(settings.adaptation.friction, settings.mu_plan),
+            // without thrusters nothing can take over what the feet no longer carry: a lower
+            // μ_plan only makes the plans infeasible (measured: the thrust-less recipe at 30°
+            // slid 0.3 m and fell with it on), so friction adaptation needs `thrust`
+            friction: FrictionAdapter::new(
+                FrictionAdaptSettings {
+                    enabled: settings.adaptation.friction.enabled && settings.thrust,
+                    ..settings.adaptation.friction
+                },
+                settings.mu_plan,
+            ),
             thrust_limit: ThrustLimit::new(&settings.adaptation, params.thrust_max),
         })
     }
