@@ -39,6 +39,18 @@ impl Recorder {
         let p = plant.params();
         let weight_n = plant.total_mass() * p.gravity;
         let mut scene = SceneFrame { slope_rad: plant.slope(), ..Default::default() };
+        let terrain = plant.terrain();
+        if !terrain.is_single() {
+            let f = terrain.facets();
+            let (first, last) = (&f[0], &f[f.len() - 1]);
+            let a = first.start - first.dir * sim::terrain::LEAD_IN;
+            let b = last.start + last.dir * (last.length + sim::terrain::LEAD_OUT);
+            scene.profile = std::iter::once(a)
+                .chain(f.iter().map(|g| g.start))
+                .chain(std::iter::once(b))
+                .map(|p| [p.x, p.z])
+                .collect();
+        }
         let half = sim::plant::TORSO_HALF_EXTENTS;
         scene.links.push(LinkVisual {
             name: "torso".into(),

@@ -138,6 +138,9 @@ pub struct WairLog {
     pub message_counts: BTreeMap<String, u64>,
     /// Slope angle θ (rad) of the static scene (`/terrain`), if the log has one.
     pub slope_rad: Option<f64>,
+    /// The terrain profile's vertices `(x, z)` in S (m) (`/terrain` metadata `profile`); empty
+    /// for a single slope.
+    pub profile: Vec<[f64; 2]>,
     /// `/grf`.
     pub grf: Option<Series<GrfSample>>,
     /// `/cone_use`.
@@ -217,6 +220,16 @@ fn arrow_sample(a: &foxglove::messages::ArrowPrimitive, m_per_n: f64) -> ArrowSa
     let d = quat_rotate(pose.orientation, [1.0, 0.0, 0.0]);
     let k = if m_per_n > 0.0 { len / m_per_n } else { 0.0 };
     ArrowSample { tail: pose.position, force: [d[0] * k, d[1] * k, d[2] * k] }
+}
+
+/// The profile of a `/terrain` message (entity `slope`, metadata `profile`, JSON).
+fn terrain_profile(u: &SceneUpdate) -> Vec<[f64; 2]> {
+    u.entities
+        .iter()
+        .find(|e| e.id == "slope")
+        .and_then(|e| e.metadata.iter().find(|kv| kv.key == "profile"))
+        .and_then(|kv| serde_json::from_str(&kv.value).ok())
+        .unwrap_or_default()
 }
 
 /// The slope angle of a `/terrain` message (entity `slope`, metadata `slope_deg`).
@@ -362,6 +375,9 @@ pub fn read_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<WairLog, E
             wair_channels += 1;
             if msg.channel.topic == TOPIC_TERRAIN {
                 let u = decode_scene(path, TOPIC_TERRAIN, msg.log_time, &msg.data)?;
+                if log.slope_rad.is_none() {
+                    log.profile = terrain_profile(&u);
+                }
                 log.slope_rad = log.slope_rad.or(terrain_slope(&u));
             } else if opts.scene {
                 let u = decode_scene(path, TOPIC_SCENE, msg.log_time, &msg.data)?;

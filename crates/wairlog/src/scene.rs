@@ -77,6 +77,9 @@ pub struct SceneFrame {
     pub thrust: Vec3,
     /// Planned COM path, S (m).
     pub planned_path: Vec<Vec3>,
+    /// Terrain profile: its vertices `(x, z)` in S (m), from the lead-in's start to the lead-out's
+    /// end (extruded along y). Empty: the single slope z = 0.
+    pub profile: Vec<[f64; 2]>,
 }
 
 /// How the scene is drawn. Defaults suit Husky (0.4 m long) on the default 2 m climb.
@@ -175,11 +178,59 @@ fn cone_color(cone_use: Option<f64>) -> [f64; 4] {
 }
 
 /// The `/terrain` message: the static scene (slope surface and grid) for slope angle
-/// `slope_rad`, frame-locked to `slope` so that it stays put whatever time a viewer is at.
-pub fn terrain_update(t_ns: u64, slope_rad: f64, s: &SceneStyle) -> SceneUpdate {
+/// `slope_rad`, frame-locked to `slope` so that it stays put whatever time a viewer is at. With a
+/// `profile` (see [`SceneFrame::profile`]) one slab per segment and the profile's edges instead,
+/// the vertices in the metadata `profile` (JSON `[[x, z], …]`).
+pub fn terrain_update(t_ns: u64, slope_rad: f64, profile: &[[f64; 2]], s: &SceneStyle) -> SceneUpdate {
     let mut e = entity(timestamp(t_ns), "slope".to_owned());
     e.frame_locked = true;
     e.metadata.push(kv("slope_deg", format!("{}", slope_rad.to_degrees())));
+    if profile.len() >= 2 {
+        e.metadata.push(kv("profile", serde_json::to_string(profile).unwrap_or_default()));
+        let hw = 0.5 * s.slope_width;
+        let mut points = Vec::new();
+        for w in profile.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
+            let len = dx.hypot(dz);
+            if len <= 0.0 {
+                continue;
+            }
+            let ang = dz.atan2(dx);
+            // the slab under the segment: centred half a thickness below it, turned about y
+            let (nx, nz) = (-dz / len, dx / len);
+            let c = [
+                0.5 * (a[0] + b[0]) - nx * 0.5 * SLOPE_THICKNESS,
+                0.0,
+                0.5 * (a[1] + b[1]) - nz * 0.5 * SLOPE_THICKNESS,
+            ];
+            let half = -0.5 * ang;
+            e.cubes.push(CubePrimitive {
+                pose: pose(Pose { position: c, orientation: [0.0, half.sin(), 0.0, half.cos()] }),
+                size: Some(v3([len, s.slope_width, SLOPE_THICKNESS])),
+                color: color(s.slope_color),
+            });
+            for y in [-hw, hw] {
+                points.push(p3([a[0], y, a[1] + 1e-3]));
+                points.push(p3([b[0], y, b[1] + 1e-3]));
+            }
+        }
+        for v in profile {
+            points.push(p3([v[0], -hw, v[1] + 1e-3]));
+            points.push(p3([v[0], hw, v[1] + 1e-3]));
+        }
+        e.lines.push(LinePrimitive {
+            r#type: line_primitive::Type::LineList as i32,
+            pose: pose(Pose::IDENTITY),
+            thickness: 0.005,
+            scale_invariant: false,
+            points,
+            color: color([0.3, 0.3, 0.3, 1.0]),
+            colors: Vec::new(),
+            indices: Vec::new(),
+        });
+        return SceneUpdate { deletions: Vec::new(), entities: vec![e] };
+    }
     e.cubes.push(CubePrimitive {
         pose: pose(Pose {
             position: [s.slope_x0 + 0.5 * s.slope_length, 0.0, -0.5 * SLOPE_THICKNESS],

@@ -223,6 +223,8 @@ pub struct LogWriter {
     terrain: Arc<RawChannel>,
     /// Slope angle of the last `/terrain` message (rad), `None` before the first scene frame.
     terrain_slope: Option<f64>,
+    /// The terrain profile last written.
+    terrain_profile: Vec<[f64; 2]>,
     json: Vec<JsonChannel>,
     counts: BTreeMap<&'static str, u64>,
     style: SceneStyle,
@@ -308,6 +310,7 @@ impl LogWriter {
             scene,
             terrain,
             terrain_slope: None,
+            terrain_profile: Vec::new(),
             json: Vec::new(),
             counts: BTreeMap::new(),
             style: options.style,
@@ -417,8 +420,14 @@ impl LogWriter {
     /// [`Error::Write`] on I/O failure.
     pub fn write_scene(&mut self, t_ns: u64, frame: &SceneFrame) -> Result<(), Error> {
         self.advance(t_ns);
-        if self.terrain_slope != Some(frame.slope_rad) {
-            let msg = prost::Message::encode_to_vec(&terrain_update(t_ns, frame.slope_rad, &self.style));
+        if self.terrain_slope != Some(frame.slope_rad) || self.terrain_profile != frame.profile {
+            self.terrain_profile.clone_from(&frame.profile);
+            let msg = prost::Message::encode_to_vec(&terrain_update(
+                t_ns,
+                frame.slope_rad,
+                &frame.profile,
+                &self.style,
+            ));
             self.terrain.log_with_meta(&msg, PartialMetadata::with_log_time(t_ns));
             if let Some(live) = &self.live {
                 live.server.latch(&self.terrain, msg);

@@ -24,6 +24,8 @@ const MARGIN: u32 = 6;
 pub(crate) struct Strip {
     label: String,
     slope_rad: f64,
+    /// The terrain profile `(x, z)` in S, when the run had one.
+    profile: Vec<[f64; 2]>,
     frames: Vec<(f64, SceneSnapshot)>,
 }
 
@@ -48,7 +50,7 @@ pub(crate) fn strip(runs: &[Run], count: usize) -> Result<Strip, Skip> {
         .collect();
     let slope_rad =
         frames.first().map(|f| f.1.slope_rad).filter(|s| *s != 0.0).unwrap_or(run.slope_deg.to_radians());
-    Ok(Strip { label: run.label.clone(), slope_rad, frames })
+    Ok(Strip { label: run.label.clone(), slope_rad, profile: run.log.profile.clone(), frames })
 }
 
 /// S → W, projected on the x–z plane of W.
@@ -159,11 +161,19 @@ impl Figure for Strip {
                 .copied()
                 .filter(|p| (p.0 * normal.0 + p.1 * normal.1).abs() < 1e-9)
                 .collect();
-            if ground_poly.len() >= 3 {
-                chart.draw_series(std::iter::once(Polygon::new(ground_poly, ground.mix(0.35).filled())))?;
-            }
-            if surface.len() >= 2 {
-                chart.draw_series(std::iter::once(PathElement::new(surface, ground.stroke_width(3))))?;
+            if self.profile.len() >= 2 {
+                // a terrain: its profile in W (plotters clamps the off-view vertices' lines, so
+                // only vertices near the view are drawn; the segments are long and straight)
+                let pts: Vec<(f64, f64)> = self.profile.iter().map(|v| to_w(th, [v[0], 0.0, v[1]])).collect();
+                chart.draw_series(std::iter::once(PathElement::new(pts, ground.stroke_width(3))))?;
+            } else {
+                if ground_poly.len() >= 3 {
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(ground_poly, ground.mix(0.35).filled())))?;
+                }
+                if surface.len() >= 2 {
+                    chart.draw_series(std::iter::once(PathElement::new(surface, ground.stroke_width(3))))?;
+                }
             }
             // Links: far side first and lighter, then the torso and the near side.
             let mut order: Vec<_> = f.links.iter().collect();
