@@ -20,6 +20,44 @@ fn fd_columns<const M: usize, const N: usize>(
     out
 }
 
+/// A tangential foot speed (m/s), either sign: half the draws in the stick band |v| < v_eps =
+/// 1e-4 m/s, where the tanh turns and where stance feet sit (the Jacobian is largest there,
+/// ≈ μ_s f_z / v_eps), the other half log-uniform over 1e-4–5e-2 m/s (the Stribeck band around
+/// v_s = 1e-3 m/s and sliding). A uniform draw over ±0.05 m/s put 0.2 % of the draws in the stick
+/// band; `slip_speed_samples_the_stick_band` checks the split.
+fn slip_speed() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -1e-4..1e-4f64,
+        (any::<bool>(), -4.0..-1.3f64).prop_map(|(neg, e)| if neg {
+            -(10f64.powf(e))
+        } else {
+            10f64.powf(e)
+        }),
+    ]
+}
+
+#[test]
+fn slip_speed_samples_the_stick_band() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let n = 10_000;
+    let (mut stick, mut stribeck, mut sliding) = (0, 0, 0);
+    for _ in 0..n {
+        let v: f64 = slip_speed().new_tree(&mut runner).unwrap().current();
+        assert!(v.abs() <= 0.0502, "{v}");
+        match v.abs() {
+            a if a < 1e-4 => stick += 1,
+            a if a < 1e-2 => stribeck += 1,
+            _ => sliding += 1,
+        }
+    }
+    println!("slip speeds: {stick} in the stick band, {stribeck} in 1e-4–1e-2, {sliding} above, of {n}");
+    // binomial(10 000, ½): σ = 50 draws; ±500 is 10 σ. The log-uniform half puts 2/2.7 of its draws
+    // below 1e-2 m/s.
+    assert!((stick as i64 - n / 2).abs() < 500, "{stick} of {n} in the stick band");
+    assert!(stribeck > n / 4 && sliding > n / 20, "{stribeck} / {sliding}");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(1000))]
 
@@ -54,7 +92,7 @@ proptest! {
 
     #[test]
     fn ground_force_jacobian_matches_finite_differences(
-        pz in -0.02..0.01f64, vx in -0.05..0.05f64, vy in -0.05..0.05f64, vz in -0.2..0.2f64,
+        pz in -0.02..0.01f64, vx in slip_speed(), vy in slip_speed(), vz in -0.2..0.2f64,
     ) {
         let g = Params::husky().ground;
         let pv = SVector::<f64, 6>::new(0.1, -0.2, pz, vx, vy, vz);
