@@ -1,6 +1,10 @@
-//! Bad input is an error naming the field; a failed QP is a status, never a panic.
+//! Bad input is an error naming the field; a failed QP is a status, never a panic; plans are
+//! bit-identical across planners, reuse and threads.
 
-use colloc::{CollocError, GaitSchedule, Mpc, MpcSettings, Planner, ProblemSettings, ScpSettings, ScpStatus};
+use colloc::{
+    CollocError, GaitSchedule, Mpc, MpcSettings, Plan, PlanSample, Planner, ProblemSettings, ScpSettings,
+    ScpStatus,
+};
 use hrom::layout::standing_state;
 use hrom::{Model, Params, State};
 use nalgebra::Vector3;
@@ -98,20 +102,106 @@ fn failed_qp_is_a_status() {
     assert!(plan.x.iter().all(|x| x.iter().all(|v| v.is_finite())));
 }
 
-/// Two identical runs are bit-identical.
-#[test]
-fn deterministic() {
-    let ps = ProblemSettings { knots: 5, ..Default::default() };
-    let run = || {
-        let mut pl = Planner::new(model(), ps, ScpSettings::default()).unwrap();
-        pl.plan(0.0, &x0()).unwrap()
+/// FNV-1a over the `to_bits()` of every number of a plan (knot times, states, inputs, slopes,
+/// contact flags, foot targets) and of its report except the wall time.
+fn digest(plans: &[&Plan]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut word = |v: u64| {
+        for b in v.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
     };
-    let (a, b) = (run(), run());
-    for (xa, xb) in a.x.iter().zip(&b.x) {
-        for (p, q) in xa.iter().zip(xb.iter()) {
-            assert_eq!(p.to_bits(), q.to_bits());
+    for p in plans {
+        for k in 0..p.knots() {
+            word(p.t[k].to_bits());
+            p.x[k].iter().chain(p.u[k].iter()).chain(p.xdot[k].iter()).for_each(|v| word(v.to_bits()));
+            for leg in 0..4 {
+                word(p.force_ok[k][leg] as u64);
+                p.foot_target[k][leg].iter().for_each(|v| word(v.to_bits()));
+            }
+        }
+        p.stance.iter().flatten().for_each(|&s| word(s as u64));
+        let r = &p.report;
+        for v in [r.status as u64, r.scp_iterations as u64, r.qp_solves as u64, r.qp_iterations as u64] {
+            word(v);
+        }
+        for v in [r.max_defect, r.max_defect_full, r.max_cone_use, r.mean_thrust_n, r.cost, r.trust_radius] {
+            word(v.to_bits());
         }
     }
+    h
+}
+
+/// An open-loop plan of the default (full) transcription on 30°, 5 knots.
+fn open_loop(pl: &mut Planner) -> u64 {
+    digest(&[&pl.plan(0.0, &x0()).unwrap()])
+}
+
+fn open_loop_planner() -> Planner {
+    let ps = ProblemSettings { knots: 5, ..Default::default() };
+    Planner::new(Model::new(Params::husky(), 30f64.to_radians()).unwrap(), ps, ScpSettings::default())
+        .unwrap()
+}
+
+/// The closed loop's use of the default MPC (torso transcription), 45°: ticks at 50 Hz (off the
+/// 62.5 ms knot grid) from the state the previous plan predicts, the slope estimate moving under
+/// it, then a reset and a cold start off the grid.
+fn mpc_sequence(mpc: &mut Mpc) -> u64 {
+    let mut x = x0();
+    let mut s = PlanSample::default();
+    let mut plans = Vec::new();
+    for i in 0..12 {
+        let t = 0.3 + 0.02 * i as f64;
+        mpc.set_slope(f64::to_radians(45.0 + 0.3 * i as f64)).unwrap();
+        plans.push(mpc.tick(t, &x).unwrap().clone());
+        mpc.sample(t + 0.02, &mut s);
+        x = s.x;
+    }
+    mpc.reset();
+    plans.push(mpc.tick(0.5137, &x).unwrap().clone());
+    digest(&plans.iter().collect::<Vec<_>>())
+}
+
+fn mpc() -> Mpc {
+    Mpc::new(Model::new(Params::husky(), 45f64.to_radians()).unwrap(), MpcSettings::default()).unwrap()
+}
+
+/// Bit-identical plans wherever a difference could enter within a build: a second `Planner` / `Mpc`
+/// built after the first (allocator state, Clarabel's per-solve timer map with its randomly seeded
+/// hasher), a workspace reused for a second plan or a second sequence after `reset`, and threads —
+/// four planners and two MPCs solving at once, one MPC moved to a worker thread as the closed
+/// loop does. (Across processes and builds the numbers are pinned by `tests/digests.rs`.)
+#[test]
+fn deterministic() {
+    let mut first = open_loop_planner();
+    let reference = open_loop(&mut first);
+    assert_eq!(open_loop(&mut first), reference, "a reused planner planned differently");
+    assert_eq!(open_loop(&mut open_loop_planner()), reference, "a second planner planned differently");
+    let mut m1 = mpc();
+    let seq = mpc_sequence(&mut m1);
+    assert_eq!(mpc_sequence(&mut mpc()), seq, "a second MPC ticked differently");
+    // the reused MPC: `reset` before the sequence, whose first tick then cold-starts as on a new one
+    m1.reset();
+    assert_eq!(mpc_sequence(&mut m1), seq, "an MPC reused after reset ticked differently");
+
+    std::thread::scope(|scope| {
+        let planners: Vec<_> = (0..4).map(|_| scope.spawn(|| open_loop(&mut open_loop_planner()))).collect();
+        let mpcs: Vec<_> = (0..2).map(|_| scope.spawn(|| mpc_sequence(&mut mpc()))).collect();
+        for (i, p) in planners.into_iter().enumerate() {
+            assert_eq!(p.join().unwrap(), reference, "planner on thread {i}");
+        }
+        for (i, m) in mpcs.into_iter().enumerate() {
+            assert_eq!(m.join().unwrap(), seq, "MPC on thread {i}");
+        }
+    });
+    // built here, ticked on another thread (the closed loop's worker)
+    let mut moved = mpc();
+    assert_eq!(
+        std::thread::spawn(move || mpc_sequence(&mut moved)).join().unwrap(),
+        seq,
+        "MPC moved to a thread"
+    );
 }
 
 /// Sampling a plan: knots are reproduced, R stays on SO(3), contact follows the gait.

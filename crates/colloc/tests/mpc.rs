@@ -15,8 +15,13 @@ fn off_grid_ticks_and_perturbed_estimates() {
     let mut mpc = Mpc::new(model, settings).unwrap();
     let mut x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
     let mut s = PlanSample::default();
-    let dt = 0.02; // 50 Hz, not a multiple of h = 62.5 ms
-    let mut worst_first = 0.0f64;
+    // 50 Hz, not a multiple of h = 62.5 ms
+    let dt = 0.02;
+    // worst defects of warm ticks (after the first five) whose horizon ends where the previous
+    // plan's did, and of those whose horizon gained a knot (a tail interval without a warm start)
+    let (mut worst_warm, mut worst_tail) = (0.0f64, 0.0f64);
+    let (mut n_warm, mut n_tail) = (0, 0);
+    let mut prev_end = f64::NEG_INFINITY;
     let gait = mpc.settings().problem.gait;
     for i in 0..40 {
         let t = i as f64 * dt;
@@ -35,6 +40,7 @@ fn off_grid_ticks_and_perturbed_estimates() {
         for leg in 0..4 {
             assert_eq!(s.stance[leg], gait.in_stance(leg, t + 1e-6));
         }
+        let end = plan.end_time();
         let rep = plan.report;
         // next estimate: the plan's prediction plus a small perturbation of the body velocity
         plan.sample(t + dt, &mut s);
@@ -42,11 +48,28 @@ fn off_grid_ticks_and_perturbed_estimates() {
         let v = layout::velocity(&x) + Vector3::new(0.01 * (i as f64).sin(), 0.0, 0.0);
         layout::set_velocity(&mut x, &v);
         if i > 5 {
-            worst_first = worst_first.max(rep.max_defect);
+            if end > prev_end + 1e-9 {
+                worst_tail = worst_tail.max(rep.max_defect);
+                n_tail += 1;
+            } else {
+                worst_warm = worst_warm.max(rep.max_defect);
+                n_warm += 1;
+            }
         }
+        prev_end = end;
     }
-    println!("max defect over off-grid ticks: {worst_first:.2e}");
-    assert!(worst_first < 1.0);
+    println!(
+        "max defect over off-grid warm ticks: {worst_warm:.2e} ({n_warm} ticks within the previous horizon), {worst_tail:.2e} ({n_tail} ticks with a new tail interval)"
+    );
+    // 50 Hz against a 62.5 ms grid: a new knot every 3.125 ticks
+    assert!(n_tail >= 10 && n_warm >= 20, "{n_tail} / {n_warm}");
+    // One SCP iteration from the shifted plan, velocity kicks of up to 1 cm/s: the horizon the
+    // previous plan covered stays near its converged defects (measured ≤ 6.0e-4, bound 2e-3);
+    // a new tail interval, cold in the warm start, carries the rest (measured ≤ 9.7e-2, bound
+    // 0.2; README, Known problems: "torso defects of 1e-6–1e-1, the largest at the newly added
+    // last knot"). The old bound, 1.0 on all ticks, was 10× the worst.
+    assert!(worst_warm < 2e-3, "warm-started defect {worst_warm}");
+    assert!(worst_tail < 0.2, "defect with a new tail interval {worst_tail}");
 }
 
 /// Plant-like estimates: tilted body, feet slightly in the ground, off-grid start time; after a

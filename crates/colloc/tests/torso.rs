@@ -24,7 +24,15 @@ fn plan(deg: f64, formulation: Formulation, thrust_max: f64, terminal_velocity: 
 
 /// Torso plans converge to the tolerances — including the paper-form defect over all 18
 /// torso entries — with every foot on its target (the condensation keeps the feet exact), every
-/// stance knot in its cone, and the full transcription's thrust within 10 % (+ 0.5 N).
+/// stance knot in its cone, and the full transcription's thrust where thrust carries load.
+///
+/// Mean thrust, torso / full: 0.63 / 0.96 N at 0°, 12.27 / 12.75 N at 45°, 42.91 / 43.10 N at
+/// 90°. At 45° and 90° thrust holds what the cone cannot (μ_plan 0.7 < tan θ) and the two agree
+/// within 5 % (measured 3.8 % and 0.44 %). On flat ground the legs alone can hold the robot and
+/// thrust is trim set by the costs (the full plan's leg-posture cost turns the body): the two
+/// differ by a third there, so the claim is only that both stay below 2 % of the weight (measured
+/// 1.0 % and 1.5 % of 62 N). The old tolerance, 10 % + 0.5 N, passed 0.63 against 0.96 N as
+/// agreement.
 #[test]
 fn torso_plans_agree_with_full_plans() {
     for deg in [0.0, 45.0, 90.0] {
@@ -43,13 +51,13 @@ fn torso_plans_agree_with_full_plans() {
                 }
             }
         }
-        let tol = 0.1 * rf.mean_thrust_n + 0.5;
-        assert!(
-            (rt.mean_thrust_n - rf.mean_thrust_n).abs() <= tol,
-            "{deg}°: mean thrust {} (torso) vs {} (full)",
-            rt.mean_thrust_n,
-            rf.mean_thrust_n
-        );
+        let (tt, tf) = (rt.mean_thrust_n, rf.mean_thrust_n);
+        if deg == 0.0 {
+            let weight = Params::husky().mass * 9.81;
+            assert!(tt < 0.02 * weight && tf < 0.02 * weight, "0°: mean thrust {tt} (torso), {tf} (full) N");
+        } else {
+            assert!((tt - tf).abs() <= 0.05 * tf, "{deg}°: mean thrust {tt} (torso) vs {tf} (full)");
+        }
     }
 }
 
