@@ -51,12 +51,16 @@ fn closed_loop_log_reads_back_independently() {
     // Count and decode every message independently.
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
     let mut first: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    let mut thrust: Vec<serde_json::Value> = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let topic = m.channel.topic.clone();
         *counts.entry(topic.clone()).or_default() += 1;
         if m.channel.message_encoding == "json" {
-            let _: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON message");
+            let v: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON message");
+            if topic == "/thrust" {
+                thrust.push(v);
+            }
         } else if topic == "/tf" {
             FrameTransforms::decode(&m.data[..]).expect("protobuf FrameTransforms");
         } else {
@@ -82,7 +86,21 @@ fn closed_loop_log_reads_back_independently() {
     assert_eq!(grf["feet"].as_array().unwrap().len(), 4);
     assert!(grf["feet"][0]["normal"].is_number());
     assert_eq!(json("/joints")["torque"].as_array().unwrap().len(), 12);
-    assert!(json("/thrust")["norm"].as_f64().unwrap() >= 0.0);
+    // /thrust, every message: the applied thrust (S frame), its norm and its share of the weight
+    // m g = 6.32 kg × 9.81 m/s², within the plant's 78.48 N limit; at 30° it pushes up the slope
+    // (+x of S, against m g sin θ) from the first message on (measured 2.3–3.9 N along x, norm
+    // 2.3–4.7 N).
+    assert_eq!(thrust.len(), 150);
+    let weight = hrom::Params::husky().mass * 9.81;
+    for v in &thrust {
+        let f: Vec<f64> = v["force"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+        let (norm, share) = (v["norm"].as_f64().unwrap(), v["share_of_weight"].as_f64().unwrap());
+        let len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        assert!((norm - len).abs() <= 1e-12 * len, "{v}");
+        assert!((share - norm / weight).abs() <= 1e-12 * share, "{v}");
+        assert!(norm <= 78.48 + 1e-9, "{v}");
+        assert!(f[0] > 0.0, "thrust not up the slope: {v}");
+    }
     assert!(json("/body")["position"][2].as_f64().unwrap() > 0.1);
     assert!(json("/mpc")["solve_ms"].as_f64().unwrap() > 0.0);
     assert!(json("/cone_use")["feet"].is_array());

@@ -57,17 +57,29 @@ fn plan_rejects_zero_knots() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--knots"));
 }
 
-/// `--lean`: a thrust-less leaned plan at 30° converges; a lean outside [0, 1] exits 2 naming it.
+/// `--lean`: a thrust-less leaned plan at 30° converges with no thrust at any knot (the same plan
+/// with the thrusters allowed uses them: mean 3.04 N, peak 5.08 N measured); a lean outside
+/// [0, 1] exits 2 naming it.
 #[test]
 fn plan_lean_converges_without_thrust_and_rejects_bad_values() {
-    let out = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
-        .args(["plan", "--slope", "30", "--no-thrust", "--lean", "1", "--formulation", "torso", "--json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let plan = |extra: &[&str]| -> serde_json::Value {
+        let out = Command::new(env!("CARGO_BIN_EXE_wair-cli"))
+            .args(["plan", "--slope", "30", "--lean", "1", "--formulation", "torso", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let v = plan(&["--no-thrust"]);
     assert_eq!(v["status"], "converged", "{v}");
     assert!(v["max_cone_use"].as_f64().unwrap() <= 1.0 + 1e-6, "{v}");
+    // thrust_max = 0 bounds every knot's thrust to exactly zero
+    assert_eq!(v["peak_thrust_n"].as_f64(), Some(0.0), "{v}");
+    assert_eq!(v["mean_thrust_n"].as_f64(), Some(0.0), "{v}");
+    let with = plan(&[]);
+    assert_eq!(with["status"], "converged", "{with}");
+    assert!(with["mean_thrust_n"].as_f64().unwrap() > 1.0, "the plan with thrusters uses none: {with}");
     let bad = Command::new(env!("CARGO_BIN_EXE_wair-cli")).args(["plan", "--lean", "1.5"]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2));
     assert!(

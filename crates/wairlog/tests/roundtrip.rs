@@ -548,16 +548,68 @@ fn reader_errors_name_the_file() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A writer killed mid-run leaves its finished chunks and part of the next, without summary or
+/// footer. A 3 s log (several chunks) cut in the middle of its second chunk: wairlog flags the
+/// file truncated, finds no `wair.run`, and reads a prefix of what was written — every message of
+/// the chunks that end before the cut, and of the cut chunk at most what the zstd stream yields
+/// before the damage — checked per topic against the uncut file read through the mcap crate,
+/// with the recovered samples' times and values.
 #[test]
 fn killed_writer_file_is_read_up_to_the_damage() {
     let dir = tmpdir("killed");
-    let (path, _) = write_log(&dir, RunEnd::Completed);
+    let path = dir.join("run.mcap");
+    let mut w = LogWriter::create(&path).unwrap();
+    w.set_config("{}");
+    write_steps(&mut w, 3000);
+    w.finish(RunEnd::Completed).unwrap();
     let buf = std::fs::read(&path).unwrap();
-    // Cut the file in the middle: no footer, a damaged last record.
+    let summary = mcap::Summary::read(&buf).unwrap().expect("summary");
+    let chunks = &summary.chunk_indexes;
+    assert!(chunks.len() >= 2, "only {} chunk(s): the cut must fall after a complete one", chunks.len());
+    let second = &chunks[1];
+    let cut_at = second.chunk_start_offset + second.chunk_length / 2;
+    let in_chunks = |keep: &dyn Fn(&mcap::records::ChunkIndex) -> bool| -> u64 {
+        chunks.iter().filter(|c| keep(c)).map(|c| summary.stream_chunk(&buf, c).unwrap().count() as u64).sum()
+    };
+    let complete = in_chunks(&|c| c.chunk_start_offset + c.chunk_length <= cut_at);
+    let begun = in_chunks(&|c| c.chunk_start_offset < cut_at);
+    // every message of the uncut file, in file (= write) order
+    let order: Vec<String> =
+        mcap::MessageStream::new(&buf).unwrap().map(|m| m.unwrap().channel.topic.clone()).collect();
+
     let cut = dir.join("cut.mcap");
-    std::fs::write(&cut, &buf[..buf.len() / 2]).unwrap();
+    std::fs::write(&cut, &buf[..cut_at as usize]).unwrap();
     let log = wairlog::read(&cut).unwrap();
     assert!(log.truncated);
     assert!(log.run.is_none());
+    let read: u64 = log.message_counts.values().sum();
+    println!(
+        "cut at byte {cut_at} of {}: {read} messages read; {complete} in complete chunks, {begun} in chunks begun before the cut, {} in all",
+        buf.len(),
+        order.len()
+    );
+    assert!(read >= complete && read <= begun, "{read} messages, not in [{complete}, {begun}]");
+    let mut prefix: BTreeMap<String, u64> = BTreeMap::new();
+    for topic in &order[..read as usize] {
+        *prefix.entry(topic.clone()).or_default() += 1;
+    }
+    assert_eq!(log.message_counts, prefix, "not the first {read} messages written");
+    // the series hold those messages: step k at k ms with its values (to 1 ulp: serde_json's
+    // default float parsing is not exactly round-trip; its `float_roundtrip` feature would be)
+    let joints = log.joints.as_ref().expect("/joints");
+    assert_eq!(joints.len() as u64, prefix["/joints"]);
+    for (k, (&t, s)) in joints.t_ns.iter().zip(&joints.samples).enumerate() {
+        let want = 0.1 * k as f64;
+        assert_eq!(t, ns_from_secs(k as f64 * 1e-3), "/joints sample {k}");
+        assert!(
+            (s.angle[0] - want).abs() <= f64::EPSILON * want,
+            "/joints sample {k}: {} vs {want}",
+            s.angle[0]
+        );
+    }
+    let grf = log.grf.as_ref().expect("/grf");
+    assert_eq!(grf.len() as u64, prefix["/grf"]);
+    assert!(grf.samples.iter().all(|g| g.feet[0].normal == 30.0));
+    assert_eq!(log.mpc.as_ref().map(|s| s.len() as u64), prefix.get("/mpc").copied());
     let _ = std::fs::remove_dir_all(&dir);
 }
