@@ -119,7 +119,16 @@ fn bad_frames_hold_the_last_command() {
         assert_eq!(out.command, last, "case {i}: the command was not held");
         assert_eq!(robot.rejected_frames(), i as u64 + 1);
         assert_eq!(robot.last_error(), Some(e));
-        assert!(!e.to_string().is_empty());
+        // the message names what was wrong: the field, or the two times
+        let msg = e.to_string();
+        let named = match e {
+            OnboardError::NonFinite { field } | OnboardError::OutOfRange { field, .. } => msg.contains(field),
+            OnboardError::Time { t, previous } => {
+                msg.contains(&format!("{t} s")) && msg.contains(&format!("{previous} s"))
+            }
+            _ => false,
+        };
+        assert!(named, "case {i}: {msg}");
     }
     // and the next good frame is used again
     let out = robot.step(&at_rest(&p, &r_wb, &q, 0.6 + 11e-3), &plan);

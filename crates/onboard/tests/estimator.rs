@@ -81,6 +81,8 @@ fn the_slope_is_found_from_the_level_prior() {
 /// With the default sensor noise (gyro 0.005 rad/s, accelerometer 0.04 m/s² per sample) and a
 /// turn-on gyro bias, standing still: the attitude stays within the noise — the calibration
 /// at rest averages 250 samples (σ 0.04 / 9.81 / √250 = 2.6e-4 rad) — and θ̂ within 0.1°.
+/// Measured: attitude error up to 9.9e-4 rad (bound 2e-3), θ̂ 0.037° off (bound 0.1°), gyro bias
+/// 6.1e-4 rad/s off (bound 1e-3).
 #[test]
 fn noisy_sensors_at_rest_stay_within_the_noise() {
     let p = hrom::Params::husky();

@@ -160,7 +160,8 @@ mod tests {
     use super::*;
     use hrom::so3;
 
-    /// A perfect estimate has zero errors, on a slope and with the body pitched.
+    /// A perfect estimate has zero errors, on a slope and with the body pitched; known errors
+    /// are measured as such.
     #[test]
     fn perfect_estimate_has_no_error() {
         let th = 0.7;
@@ -188,5 +189,31 @@ mod tests {
             "{s:?}"
         );
         assert!(s.slope < 1e-7, "{s:?}");
+
+        // Known errors read back as such: velocity 2 cm/s and position 1 cm off in O, height
+        // 3 mm high, the attitude tilted by 0.01 rad about a horizontal axis of O (so "up" by
+        // 0.01 rad), the plane's normal by 0.02 rad down the slope.
+        let tilt = so3::exp(&Vector3::new(0.01, 0.0, 0.0));
+        let bad = Estimate {
+            rotation_o: tilt * e.rotation_o,
+            velocity_o: e.velocity_o + Vector3::new(0.0, 0.02, 0.0),
+            position_o: e.position_o + Vector3::new(0.0, 0.0, 0.01),
+            height: e.height + 0.003,
+            slope_axes: Matrix3::from_columns(&[
+                Vector3::zeros(),
+                Vector3::zeros(),
+                so3::exp(&Vector3::new(0.0, -0.02, 0.0)) * n,
+            ]),
+            ..e
+        };
+        err.update(&bad, &m);
+        let s = err.last;
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(s.velocity, 0.02) && close(s.position, 0.01) && close(s.height, 0.003), "{s:?}");
+        assert!(close(s.attitude, 0.01) && close(s.slope, 0.02), "{s:?}");
+        // two steps, one perfect: the RMS is the error over √2
+        assert!(close(err.velocity_rmse(), 0.02 / 2f64.sqrt()), "{}", err.velocity_rmse());
+        assert!(close(err.height_rmse(), 0.003 / 2f64.sqrt()), "{}", err.height_rmse());
+        assert!(close(err.attitude_rmse(), 0.01 / 2f64.sqrt()), "{}", err.attitude_rmse());
     }
 }

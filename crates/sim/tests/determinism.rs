@@ -5,9 +5,9 @@ use onboard::static_grf;
 use onboard::{LegController, LegControllerConfig, PlanReference};
 use sim::{Plant, PlantConfig, PlantInput, SensorConfig, SensorModel};
 
-fn run() -> Vec<u64> {
+fn run(seed: u64) -> Vec<u64> {
     let mut cfg = PlantConfig { slope_deg: 20.0, ..Default::default() };
-    cfg.noise.seed = 3;
+    cfg.noise.seed = seed;
     cfg.noise.joint_angle = 1e-3;
     cfg.noise.force = 0.1;
     let mut plant = Plant::new(cfg).unwrap();
@@ -75,9 +75,11 @@ fn sensor_frames_are_seeded() {
 
 #[test]
 fn identical_runs_are_bit_identical() {
-    let a = run();
-    let b = run();
+    let a = run(3);
+    let b = run(3);
     assert_eq!(a.len(), b.len());
     let first = a.iter().zip(&b).position(|(x, y)| x != y);
     assert!(first.is_none(), "runs differ at entry {first:?}");
+    // and the noise is in the loop: another seed, another run
+    assert_ne!(a, run(4), "a different noise seed gave the same run");
 }
