@@ -150,7 +150,8 @@ fn euler_step_matches_paper_eq8() {
     let ratios = [gap(4e-3) / gap(2e-3), gap(2e-3) / gap(1e-3)];
     println!("Euler − RK4 gap ratios per halving of h: {ratios:?}");
     for ratio in ratios {
-        // ½ h² ẍ + O(h³): the ratio is 4 (1 + O(h)); measured 4.022 and 4.010
+        // ½ h² ẍ + O(h³): the ratio is 4 (1 + O(h)); measured 4.022 and 4.010 (the O(h) term
+        // halving with h); a step of order p would give 2^(p+1)
         assert!((ratio - 4.0).abs() < 0.1, "gap ratio {ratio} (expect 4 for a first-order step)");
     }
 }
