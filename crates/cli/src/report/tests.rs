@@ -84,6 +84,7 @@ fn synthetic_log(dir: &Path, slope_deg: f64, topics: Topics) -> PathBuf {
                 cone_use: [None; 4],
                 thrust: [-10.0, 0.0, 2.0],
                 planned_path: Vec::new(),
+                profile: Vec::new(),
             };
             frame.links[0].pose = body;
             for (i, l) in frame.links.iter_mut().skip(1).enumerate() {
