@@ -229,24 +229,30 @@ fn thrustless_limit_follows_friction() {
 }
 
 /// Same scenario and seed → bit-identical results; another seed → other sensor noise, other
-/// numbers; twice the sensor noise still climbs the default 45° (measured slip 3.67 mm,
-/// velocity RMSE 0.0056 m/s).
+/// numbers; the default (noisy) sensors differ from noise-free ones and both climb; twice the
+/// sensor noise still climbs the default 45° (measured slip 3.67 mm, velocity RMSE 0.0056 m/s).
 #[test]
 fn noise_is_seeded_and_survived() {
     let base = Scenario::default();
     let mut noisy = base.clone();
     noisy.sensors.noise_scale = 2.0;
-    let s = run_all(vec![base.clone(), base.clone(), Scenario { seed: 7, ..base }, noisy]);
+    let mut clean = base.clone();
+    clean.sensors.noise_scale = 0.0;
+    clean.sensors.bias_scale = 0.0;
+    let s = run_all(vec![base.clone(), base.clone(), Scenario { seed: 7, ..base }, noisy, clean]);
     let bits = |x: &Summary| {
         [x.climbed_m, x.max_slip_m, x.mean_thrust_n, x.peak_joint_torque_nm, x.velocity_rmse_mps.unwrap()]
             .map(f64::to_bits)
     };
     assert_eq!(bits(&s[0]), bits(&s[1]), "same seed, different results");
     assert_ne!(bits(&s[0]), bits(&s[2]), "another seed gave the same sensor noise");
-    println!("{}", row(&s[3]));
+    println!("{}\n{}", row(&s[3]), row(&s[4]));
     assert_ne!(bits(&s[0]), bits(&s[3]));
-    assert_climbed(&s[3]);
-    assert_estimates(&s[3]);
+    assert_ne!(bits(&s[0]), bits(&s[4]), "the default sensors behave as noise-free ones");
+    for x in &s[3..] {
+        assert_climbed(x);
+        assert_estimates(x);
+    }
 }
 
 /// Bad scenarios and paths are errors naming the field or path, before anything runs.

@@ -95,13 +95,14 @@ pub struct Measurement {
     pub feet: [FootState; N_LEGS],
     /// Whether the torso box touched the ground in the last step (a fall).
     pub torso_contact: bool,
-    /// Terrain segment under the torso COM.
+    /// Terrain segment under the robot: on a single slope 0; on a terrain the one under most
+    /// feet (ties: the later one).
     pub segment: usize,
-    /// Arc length of the COM's projection along the terrain profile (m): `x` of S on a single
-    /// slope.
+    /// Progress along the terrain profile (m): the COM's `x` of S on a single slope; on a terrain
+    /// the feet's mean arc length (continuous through valleys and crests).
     pub arc_length: f64,
-    /// Height of the COM above the surface under it, along its normal (m): `z` of S on a single
-    /// slope.
+    /// Height of the COM above the surface of [`Self::segment`], along its normal (m): `z` of S
+    /// on a single slope.
     pub height: f64,
 }
 

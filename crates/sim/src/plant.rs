@@ -452,6 +452,21 @@ impl Plant {
         }
         let here = self.terrain.locate(&m.position);
         (m.segment, m.arc_length, m.height) = (here.segment, here.s, here.height);
+        if !self.terrain.is_single() {
+            // On a terrain the COM's nearest facet is ambiguous in a valley (the robot standing on
+            // the floor next to a wall is nearer the wall): progress is where the feet are —
+            // their mean arc length —, the surface under the robot the facet under most feet.
+            let feet = m.feet.map(|f| self.terrain.locate(&f.position));
+            m.arc_length = feet.iter().map(|l| l.s).sum::<f64>() / N_LEGS as f64;
+            let mut count = [0usize; crate::terrain::MAX_SEGMENTS];
+            for l in &feet {
+                count[l.segment.min(crate::terrain::MAX_SEGMENTS - 1)] += 1;
+            }
+            let best = (0..crate::terrain::MAX_SEGMENTS).max_by_key(|&k| (count[k], k)).unwrap_or(0);
+            m.segment = best;
+            let f = &self.terrain.facets()[best.min(self.terrain.facets().len() - 1)];
+            m.height = (m.position - f.start).dot(&f.normal);
+        }
         if with_contacts {
             m.torso_contact =
                 slope::contact_force(&self.world, &self.ground, self.torso_collider, self.config.dt).1;
