@@ -34,7 +34,7 @@ use hrom::{layout, Params, State, N_LEGS};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Settings of the estimator (TOML `[estimator]`).
+/// Settings of the estimator (TOML `[estimation]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorSettings {
@@ -65,8 +65,10 @@ pub struct EstimatorSettings {
     pub local_normal_deg: f64,
     /// Joint rates of a standing leg from the body's estimated motion (its contact point does not
     /// move: `q̇ = −J_c⁻¹ (Rᵀ v̂ + ω × l_c)`) instead of the differentiated encoders, whose rates
-    /// lag a touchdown by 10–30 ms. Measured at 90°: the leg controller's stance damping on the
-    /// encoder rates slips 11.5 mm per stance, on these 3.4 mm. Default true.
+    /// lag a touchdown by 10–30 ms. Measured at 90° with the stance damping at `kd_stance` 0.3:
+    /// 11.5 mm of slip per stance on the encoder rates, 3.4 mm on these. Default false: the
+    /// stance damping's default is 0.15 instead, with which the encoder rates slip 2.5 mm at 90°
+    /// (README, Results) and no model of the contact point enters the rates.
     pub stance_rates_from_body: bool,
 }
 
