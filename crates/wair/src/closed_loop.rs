@@ -12,14 +12,11 @@
 //! started from the estimate; the controller acts on the active plan; the plant steps; the
 //! metrics and the log take the plant's truth.
 use crate::controller::Controller;
-use crate::delayed_mpc::{copy_plan, DelayedMpc};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
-use crate::summary::{RunRecord, Summary, TickStats};
+use crate::stepper::{Stepper, Timing};
+use crate::summary::{RunRecord, Summary};
 use crate::RunError;
-use colloc::{Mpc, Plan};
-use hrom::Model;
-use onboard::{ActivePlan, ContactSchedule, Knots};
 use sim::{Metrics, Plant, PlantInput};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -96,7 +93,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
     Ok(RunOutput { summary, log })
 }
 
-fn check_writable(path: &std::path::Path) -> Result<(), RunError> {
+pub(crate) fn check_writable(path: &std::path::Path) -> Result<(), RunError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     if !dir.is_dir() {
         return Err(RunError::Summary {
@@ -116,24 +113,6 @@ pub fn write_summary(path: &std::path::Path, s: &Summary) -> Result<(), RunError
     std::fs::rename(&tmp, path).map_err(err)
 }
 
-/// The plan the legs follow: the MPC's latest plan activated into the onboard's fixed buffers,
-/// and a copy of it for the log.
-struct Active {
-    onboard: ActivePlan,
-    plan: Plan,
-    schedule: ContactSchedule,
-}
-
-impl Active {
-    fn activate(&mut self, plan: &Plan, slope: f64) -> Result<(), RunError> {
-        copy_plan(&mut self.plan, plan);
-        let p = &self.plan;
-        let knots = Knots { t: &p.t, x: &p.x, xdot: &p.xdot, u: &p.u, stance: &p.stance };
-        self.onboard.load(&knots, self.schedule, slope)?;
-        Ok(())
-    }
-}
-
 fn simulate(
     sc: &Scenario,
     mut plant: Plant,
@@ -142,65 +121,33 @@ fn simulate(
 ) -> Result<(Summary, End), RunError> {
     let wall = Instant::now();
     let params = *plant.params();
-    let model = Model::new(params, plant.slope())?;
-    let settings = sc.mpc_settings(&params);
-    let g = settings.problem.gait;
-    let schedule = ContactSchedule { period: g.period, duty: g.duty, phase_offset: g.phase_offset };
-    let mpc = Mpc::new(model, settings)?;
-    let mut active = Active { onboard: ActivePlan::default(), plan: mpc.plan().clone(), schedule };
-    let mut mpc = DelayedMpc::spawn(mpc);
+    let mut stepper = Stepper::new(sc, &params, plant.slope(), Timing::of(sc))?;
     let mut ctl = Controller::new(sc, &plant)?;
     let dt = plant.dt();
-    let steps_per_mpc = sc.steps_per_mpc() as u64;
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
     let mut metrics = Metrics::new(sc.mu, 3);
-    let mut stats = TickStats::default();
     let mut steps: u64 = 0;
     let x_start = plant.measurement().position;
     let fall = FallRule::new(sc);
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
     let (x0, slope0) = ctl.start(&mut plant)?;
-    mpc.solve(0.0, &x0, slope0)?;
-    let init_ms = {
-        let plan = mpc.plan();
-        if let Some(r) = rec.as_deref_mut() {
-            r.mpc(0.0, &plan)?;
-        }
-        active.activate(&plan, slope0.unwrap_or(plant.slope()))?;
-        plan.report.solve_time_s * 1e3
-    };
+    stepper.start(0.0, &x0, slope0)?;
+    if let Some(r) = rec.as_deref_mut() {
+        r.mpc(0.0, stepper.plan())?;
+    }
     let mut input = PlantInput::default();
     let end = loop {
         let t = plant.time();
         if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             break End::Interrupted;
         }
-        ctl.observe(&mut plant, &active.onboard)?;
-        if steps > 0 && steps % steps_per_mpc == 0 {
-            let (x, slope) = ctl.estimate(&plant)?;
-            if sc.delay {
-                if let Some(t_tick) = mpc.collect()? {
-                    let plan = mpc.plan();
-                    stats.record(&plan);
-                    if let Some(r) = rec.as_deref_mut() {
-                        r.mpc(t_tick, &plan)?;
-                    }
-                    active.activate(&plan, slope.unwrap_or(plant.slope()))?;
-                }
-                mpc.submit(t, &x, slope)?;
-            } else {
-                mpc.solve(t, &x, slope)?;
-                let plan = mpc.plan();
-                stats.record(&plan);
-                if let Some(r) = rec.as_deref_mut() {
-                    r.mpc(t, &plan)?;
-                }
-                active.activate(&plan, slope.unwrap_or(plant.slope()))?;
-            }
+        ctl.observe(&mut plant, stepper.active())?;
+        if let (Some(t_tick), Some(r)) = (stepper.step(t, || ctl.estimate(&plant))?, rec.as_deref_mut()) {
+            r.mpc(t_tick, stepper.plan())?;
         }
-        let planned_stance = ctl.act(&plant, &active.onboard, &params, sc.thrust, &mut input)?;
+        let planned_stance = ctl.act(&plant, stepper.active(), &params, sc.thrust, &mut input)?;
         plant.step(&input)?;
         steps += 1;
         let meas = plant.measurement();
@@ -213,7 +160,7 @@ fn simulate(
                 }
             }
             if steps % scene_every == 0 {
-                r.scene(&plant, meas, plant.applied(), Some(&active.plan))?;
+                r.scene(&plant, meas, plant.applied(), Some(stepper.plan()))?;
             }
         }
         let climbed = meas.position.x - x_start.x;
@@ -233,7 +180,7 @@ fn simulate(
         }
     };
     // A solve still in flight when the run ends is joined and dropped.
-    drop(mpc);
+    let (mut stats, init_ms) = stepper.finish();
     metrics.finish();
     let record = RunRecord {
         scenario: sc,
@@ -251,17 +198,17 @@ fn simulate(
 
 /// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the slope
 /// normal, or sliding `fall_slide_m` down the slope.
-struct FallRule {
+pub(crate) struct FallRule {
     cos_tilt_max: f64,
     slide_m: f64,
 }
 
 impl FallRule {
-    fn new(sc: &Scenario) -> Self {
+    pub(crate) fn new(sc: &Scenario) -> Self {
         Self { cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(), slide_m: sc.fall_slide_m }
     }
 
-    fn judge(&self, m: &sim::Measurement, climbed: f64) -> Option<End> {
+    pub(crate) fn judge(&self, m: &sim::Measurement, climbed: f64) -> Option<End> {
         let up = m.rotation[(2, 2)];
         if m.torso_contact {
             return Some(End::Fell("torso touched the slope".into()));

@@ -97,6 +97,31 @@ impl DelayedMpc {
         Ok(Some(t))
     }
 
+    /// Whether a solve is in flight (submitted, not yet collected).
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    /// Like [`Self::collect`] without waiting: `Ok(Some(t))` if the solve in flight has finished
+    /// (its plan is in the slot), `Ok(None)` if it is still running or nothing was in flight.
+    pub fn try_collect(&mut self) -> Result<Option<f64>, RunError> {
+        if !self.pending {
+            return Ok(None);
+        }
+        match self.done.try_recv() {
+            Ok((t, r)) => {
+                self.pending = false;
+                r?;
+                Ok(Some(t))
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => Ok(None),
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.pending = false;
+                Err(RunError::MpcWorker { what: "the MPC worker panicked" })
+            }
+        }
+    }
+
     /// Solves at once (no delay): submit and collect.
     pub fn solve(&mut self, t: f64, x: &State, slope: Option<f64>) -> Result<(), RunError> {
         self.submit(t, x, slope)?;

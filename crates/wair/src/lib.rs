@@ -21,6 +21,7 @@ mod controller;
 pub mod delayed_mpc;
 pub mod recorder;
 pub mod scenario;
+pub mod stepper;
 pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};

@@ -137,12 +137,37 @@ pub(crate) struct TickStats {
 impl TickStats {
     pub(crate) fn record(&mut self, plan: &Plan) {
         let r = &plan.report;
-        self.mpc_ms.push(r.solve_time_s * 1e3);
-        self.scp_iters += r.scp_iterations as u64;
-        if r.status == ScpStatus::QpFailed {
+        self.record_tick(r.solve_time_s * 1e3, r.scp_iterations as u64, r.status.as_str());
+    }
+
+    /// One tick from its parts: solve time (ms), SCP iterations, status name
+    /// ([`ScpStatus::as_str`]) — what the plant side of `wair-cli control` receives.
+    pub(crate) fn record_tick(&mut self, solve_ms: f64, scp_iterations: u64, status: &str) {
+        self.mpc_ms.push(solve_ms);
+        self.scp_iters += scp_iterations;
+        if status == ScpStatus::QpFailed.as_str() {
             self.qp_failures += 1;
         }
-        *self.statuses.entry(r.status.as_str().to_string()).or_default() += 1;
+        *self.statuses.entry(status.to_string()).or_default() += 1;
+    }
+}
+
+/// What the summary takes from the controller: the estimation errors (if an estimator ran) and
+/// the frames the onboard controller rejected.
+pub(crate) trait EstimatorRecord {
+    /// The estimate-vs-truth errors, if an onboard estimator ran.
+    fn estimate_errors(&self) -> Option<&sim::EstimateErrors>;
+    /// Sensor frames (or references) the onboard controller rejected.
+    fn rejected_frames(&self) -> u64;
+}
+
+impl EstimatorRecord for Controller {
+    fn estimate_errors(&self) -> Option<&sim::EstimateErrors> {
+        self.kf().and_then(|c| c.errors.as_ref())
+    }
+
+    fn rejected_frames(&self) -> u64 {
+        self.kf().map(|c| c.onboard.rejected_frames()).unwrap_or(0)
     }
 }
 
@@ -152,7 +177,7 @@ pub(crate) struct RunRecord<'a> {
     pub(crate) plant: &'a Plant,
     pub(crate) metrics: &'a Metrics,
     pub(crate) stats: &'a mut TickStats,
-    pub(crate) controller: &'a Controller,
+    pub(crate) controller: &'a dyn EstimatorRecord,
     pub(crate) climbed_m: f64,
     pub(crate) init_ms: f64,
     pub(crate) wall_s: f64,
@@ -178,8 +203,7 @@ impl Summary {
         let n_ticks = stats.mpc_ms.len().max(1) as f64;
         let mean_thrust = m.mean_thrust();
         let mut cone_samples = m.cone_samples.clone();
-        let kf = r.controller.kf();
-        let errors = kf.and_then(|c| c.errors.as_ref());
+        let errors = r.controller.estimate_errors();
         let deg = f64::to_degrees;
         let mut worst = m.stances.clone();
         worst.sort_by(|a, b| b.max_slip.total_cmp(&a.max_slip));
@@ -240,7 +264,7 @@ impl Summary {
             position_drift_pct: errors.map(|e| e.position_drift_pct()),
             slope_error_deg_final: errors.map(|e| deg(e.last.slope)),
             slope_error_deg_max_after_1s: errors.map(|e| deg(e.slope_error_max_after_1s)),
-            rejected_frames: kf.map(|c| c.onboard.rejected_frames()).unwrap_or(0),
+            rejected_frames: r.controller.rejected_frames(),
             worst_stances: worst
                 .iter()
                 .take(3)
