@@ -1,7 +1,9 @@
-//! `wair-cli`: the command line of wair — simulate, sweep, plan, model, report.
+//! `wair-cli`: the command line of wair — simulate, sweep, control, drive, plan, model, report.
 //!
 //! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O), 2 bad input (config,
 //! flags, JSON), reported with the name of the offending field or path.
+mod control;
+mod drive;
 mod model;
 mod plan;
 mod report;
@@ -24,6 +26,12 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run closed-loop climbs over several slopes in parallel; table as stdout, CSV and JSON.
     Sweep(simulate::SweepArgs),
+    /// Run wair's onboard controller and MPC behind newline-delimited JSON on stdin/stdout, for
+    /// another simulator or a robot bridge (protocol: README, docs/protocol/).
+    Control(control::ControlArgs),
+    /// Drive a controller process (default `wair-cli control`) with the Rapier plant over pipes:
+    /// `simulate` through the process boundary.
+    Drive(drive::DriveArgs),
     /// Solve one open-loop trajectory optimisation from standing still.
     Plan(plan::PlanArgs),
     /// Evaluate the reduced-order model HROM (f_ROM, feet, ground model, Jacobians) from JSON.
@@ -45,6 +53,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(a),
         Command::Sweep(a) => simulate::sweep(a),
+        Command::Control(a) => control::run(a),
+        Command::Drive(a) => drive::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Model(cmd) => model::run(cmd),
         Command::Config(a) => simulate::config(a),

@@ -17,9 +17,12 @@
 //! # Ok::<(), wair::RunError>(())
 //! ```
 pub mod closed_loop;
+pub mod control;
 mod controller;
 pub mod delayed_mpc;
+pub mod protocol;
 pub mod recorder;
+pub mod remote;
 pub mod scenario;
 pub mod stepper;
 pub mod summary;
@@ -62,6 +65,9 @@ pub enum RunError {
     /// A bug: state went missing.
     #[error("internal error: {0}")]
     Internal(String),
+    /// The link to a controller in another process failed ([`remote`]).
+    #[error("controller link: {0}")]
+    Link(#[from] remote::LinkError),
     /// Writing the log failed.
     #[error("log: {0}")]
     Log(#[from] wairlog::Error),

@@ -132,24 +132,7 @@ impl Recorder {
     /// One MPC tick: its statistics (`/mpc`) and its plan over the horizon (`/plan`), at the
     /// tick time `t` (s).
     pub fn mpc(&mut self, t: f64, plan: &Plan) -> Result<(), wairlog::Error> {
-        let r = &plan.report;
-        let s = MpcSample {
-            solve_ms: r.solve_time_s * 1e3,
-            status: r.status.as_str().to_string(),
-            scp_iterations: r.scp_iterations as u32,
-            max_defect: r.max_defect,
-        };
-        let ns = wairlog::ns_from_secs(t);
-        self.writer.write(ns, &s)?;
-        let t0 = plan.t.first().copied().unwrap_or(t);
-        self.plan.t0 = t0;
-        self.plan.dt.clear();
-        self.plan.dt.extend(plan.t.iter().map(|tk| tk - t0));
-        self.plan.points.clear();
-        self.plan.points.extend(plan.x.iter().map(|x| Point::from(v3(&hrom::layout::position(x)))));
-        self.plan.thrust.clear();
-        self.plan.thrust.extend(plan.u.iter().map(|u| Point::from(v3(&hrom::layout::thrust(u)))));
-        self.writer.write(ns, &self.plan)
+        write_mpc(&mut self.writer, &mut self.plan, t, plan)
     }
 
     /// The estimator against the truth (`/estimate`), at `s.t`.
@@ -161,4 +144,32 @@ impl Recorder {
     pub fn finish(self, end: wairlog::RunEnd) -> Result<std::path::PathBuf, wairlog::Error> {
         self.writer.finish(end)
     }
+}
+
+/// One MPC tick into `writer`: its statistics (`/mpc`) and its plan over the horizon (`/plan`,
+/// built in the reused message `buf`), at the tick time `t` (s).
+pub fn write_mpc(
+    writer: &mut LogWriter,
+    buf: &mut PlanSample,
+    t: f64,
+    plan: &Plan,
+) -> Result<(), wairlog::Error> {
+    let r = &plan.report;
+    let s = MpcSample {
+        solve_ms: r.solve_time_s * 1e3,
+        status: r.status.as_str().to_string(),
+        scp_iterations: r.scp_iterations as u32,
+        max_defect: r.max_defect,
+    };
+    let ns = wairlog::ns_from_secs(t);
+    writer.write(ns, &s)?;
+    let t0 = plan.t.first().copied().unwrap_or(t);
+    buf.t0 = t0;
+    buf.dt.clear();
+    buf.dt.extend(plan.t.iter().map(|tk| tk - t0));
+    buf.points.clear();
+    buf.points.extend(plan.x.iter().map(|x| Point::from(v3(&hrom::layout::position(x)))));
+    buf.thrust.clear();
+    buf.thrust.extend(plan.u.iter().map(|u| Point::from(v3(&hrom::layout::thrust(u)))));
+    writer.write(ns, &*buf)
 }

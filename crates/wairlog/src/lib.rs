@@ -25,6 +25,7 @@
 //! | `/mpc` | `wair.Mpc` | JSON | [`MpcSample`] |
 //! | `/plan` | `wair.Plan` | JSON | [`PlanSample`] |
 //! | `/estimate` | `wair.Estimate` | JSON | [`EstimateSample`] (when the closed loop logs it) |
+//! | `/control` | `wair.Control` | JSON | [`ControlSample`] (the log of `wair-cli control`) |
 //!
 //! The wair topics are JSON with schemas the SDK generates from the structs (`schemars`), not
 //! the SDK's protobuf derive, for schema evolution: see [`WairTopic`].
@@ -83,8 +84,8 @@ pub use live::{LiveOptions, LiveServer, Pacer};
 pub use reader::{read, read_topic, read_with, ReadOptions, RunInfo, SceneSnapshot, Series, WairLog};
 pub use scene::{LinkShape, LinkVisual, SceneFrame, SceneStyle};
 pub use series::{
-    BodySample, ConeSample, EstimateSample, FootCone, FootGrf, GrfSample, JointSample, MpcSample, PlanSample,
-    Point, ThrustSample, JOINT_NAMES, LEG_NAMES,
+    BodySample, ConeSample, ControlSample, EstimateSample, FootCone, FootGrf, GrfSample, JointSample,
+    MpcSample, PlanSample, Point, ThrustSample, JOINT_NAMES, LEG_NAMES,
 };
 pub use topics::WairTopic;
 pub use writer::{ns_from_secs, LogOptions, LogWriter, RunEnd};

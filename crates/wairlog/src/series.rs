@@ -225,6 +225,31 @@ pub struct EstimateSample {
     pub slope_true_deg: f64,
 }
 
+/// `/control`: what `wair-cli control` saw and decided at one sensor frame — its own log, with
+/// no plant truth (the joints of the frame and the commanded torques go to `/joints`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+pub struct ControlSample {
+    /// Reply status: `ok`, `calibrating` or `error`.
+    pub status: String,
+    /// Why the frame was rejected (`field: message`), empty if it was not.
+    #[serde(default)]
+    pub error: String,
+    /// Gyro reading, body frame (rad/s).
+    pub gyro: Vec3,
+    /// Accelerometer reading (specific force), body frame (m/s²).
+    pub accel: Vec3,
+    /// Commanded thrust, body frame (N).
+    pub thrust_body: Vec3,
+    /// Estimated COM velocity in the odometry frame O (m/s).
+    pub velocity_est: Vec3,
+    /// Estimated COM height above the ground plane (m).
+    pub height_est: f64,
+    /// Estimated slope angle θ̂ (deg).
+    pub slope_est_deg: f64,
+    /// Replies so far that repeated the previous command (bad lines).
+    pub held: u64,
+}
+
 // The topic table: which channel each sample goes to (see `WairTopic`).
 
 impl WairTopic for GrfSample {
@@ -265,6 +290,11 @@ impl WairTopic for PlanSample {
 impl WairTopic for EstimateSample {
     const TOPIC: &'static str = "/estimate";
     const SCHEMA: &'static str = "wair.Estimate";
+}
+
+impl WairTopic for ControlSample {
+    const TOPIC: &'static str = "/control";
+    const SCHEMA: &'static str = "wair.Control";
 }
 
 #[cfg(test)]
@@ -321,6 +351,7 @@ mod tests {
             problems::<MpcSample>(),
             problems::<PlanSample>(),
             problems::<EstimateSample>(),
+            problems::<ControlSample>(),
         ];
         let bad: Vec<&String> = all.iter().flatten().collect();
         assert!(bad.is_empty(), "{bad:?}");
