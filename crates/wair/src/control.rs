@@ -32,9 +32,6 @@ use onboard::{ActuatorCommand, LegMode, Onboard, OnboardError, OnboardSettings, 
 use std::collections::BTreeMap;
 use wairlog::{ControlSample, JointSample, LogWriter, PlanSample, RunEnd};
 
-/// Relative tolerance on the frame period in the deterministic timings (–).
-const DT_TOLERANCE: f64 = 1e-3;
-
 /// Where the session is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -61,13 +58,17 @@ pub struct ControlSession {
     onboard: Onboard,
     stepper: Stepper,
     dt: f64,
+    /// Largest step of sensor time between two frames (s): `max_frame_gap_s`.
     max_gap: f64,
     phase: Phase,
     hello: ClientHello,
     hold_q: Option<[f64; N_JOINTS]>,
     last: ActuatorCommand,
     held: u64,
-    t_prev: Option<f64>,
+    /// Time of the last frame that passed the time check.
+    t_accepted: Option<f64>,
+    /// Time of the last line with a readable time.
+    t_seen: Option<f64>,
     log: Option<ControlLog>,
 }
 
@@ -114,7 +115,8 @@ impl ControlSession {
             hold_q: None,
             last: ActuatorCommand::default(),
             held: 0,
-            t_prev: None,
+            t_accepted: None,
+            t_seen: None,
             log: None,
         })
     }
@@ -241,7 +243,7 @@ impl ControlSession {
         let kind = match decode(line) {
             Err(rej) => {
                 if rej.t.is_some() {
-                    self.t_prev = rej.t;
+                    self.t_seen = rej.t;
                 }
                 self.reject(rej, out)?
             }
@@ -296,8 +298,11 @@ impl ControlSession {
         Ok(())
     }
 
-    /// Time must advance by one physics step (lockstep, immediate) or by at most the onboard's
-    /// largest frame gap (realtime).
+    /// Time must advance, by at most the onboard's largest frame gap (`max_frame_gap_s`, 50 ms
+    /// by default), from the last frame that passed this check — or from the last line with a
+    /// readable time, so that a glitch costs one error and a stream whose clock really moved
+    /// resynchronises instead of being refused from then on. (A skipped frame is no fault: MPC
+    /// ticks fall on sensor time.)
     fn check_time(&mut self, frame: &SensorFrame) -> Result<(), LineError> {
         if self.phase == Phase::Hello {
             return Err(LineError::new(
@@ -305,30 +310,31 @@ impl ControlSession {
                 "expected the client's hello first: {\"hello\": {\"protocol\": 1}}",
             ));
         }
-        let prev = self.t_prev.replace(frame.t);
-        let Some(prev) = prev else { return Ok(()) };
-        let step = frame.t - prev;
-        if step <= 0.0 {
+        let t = frame.t;
+        let seen = self.t_seen.replace(t);
+        let Some(prev) = self.t_accepted else {
+            self.t_accepted = Some(t);
+            return Ok(());
+        };
+        let max_gap = self.max_gap;
+        let follows = |p: f64| t > p && t - p <= max_gap;
+        if follows(prev) || seen.is_some_and(follows) {
+            self.t_accepted = Some(t);
+            return Ok(());
+        }
+        if t <= prev {
             return Err(LineError::new(
                 "t",
-                format!("time went backwards or stood still: {} s after {prev} s", frame.t),
+                format!("time went backwards or stood still: {t} s after {prev} s"),
             ));
         }
-        let realtime = self.stepper.timing() == Timing::Realtime;
-        let jumped =
-            if realtime { step > self.max_gap } else { (step - self.dt).abs() > DT_TOLERANCE * self.dt };
-        if jumped {
-            let expected = if realtime {
-                format!("at most {} s", self.max_gap)
-            } else {
-                format!("one step of {} s", self.dt)
-            };
-            return Err(LineError::new(
-                "t",
-                format!("time jumped by {step} s ({} s after {prev} s); expected {expected}", frame.t),
-            ));
-        }
-        Ok(())
+        Err(LineError::new(
+            "t",
+            format!(
+                "time jumped by {} s ({t} s after {prev} s); frames must follow within {max_gap} s",
+                t - prev
+            ),
+        ))
     }
 
     /// A frame that passed the protocol's checks.
@@ -450,7 +456,7 @@ impl ControlSession {
             diag: None,
         };
         if let Some(log) = self.log.as_mut() {
-            let t = rej.t.or(self.t_prev).unwrap_or(0.0);
+            let t = rej.t.or(self.t_accepted).unwrap_or(0.0);
             let sample = ControlSample {
                 status: "error".into(),
                 error: reply.error.as_ref().map(|e| e.to_string()).unwrap_or_default(),
