@@ -1,5 +1,5 @@
 //! `wair-cli model eval`: one JSON object in, one JSON object out — a way to cross-check HROM from
-//! any language.
+//! any language. `wair-cli model urdf`: the Rapier plant as URDF, for other simulators.
 use crate::InputError;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -16,6 +16,21 @@ pub enum ModelCommand {
     /// Read `{"slope_deg": θ, "x": [42], "u": [27], "params": {...}?}` and print
     /// `{"xdot": [42], "feet": [[x,y,z]×4], "feet_vel": [[x,y,z]×4], "ground_u_g": [12]}`.
     Eval(EvalArgs),
+    /// Print Husky's URDF, built from the same parameters as the Rapier plant (links, masses,
+    /// inertias, joint axes and limits, ball feet, IMU and thrust frames at the torso COM).
+    Urdf(UrdfArgs),
+}
+
+/// Arguments of `wair-cli model urdf`.
+#[derive(Args, Debug)]
+pub struct UrdfArgs {
+    /// Write the URDF here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Scenario TOML whose robot to describe (`robot`, `[plant]` joint ranges, torque limit,
+    /// foot radius); default the default scenario's.
+    #[arg(long)]
+    config: Option<PathBuf>,
 }
 
 /// Arguments of `wair-cli model eval`.
@@ -158,6 +173,15 @@ fn eval(text: &str, with_jacobians: bool) -> Result<serde_json::Value, InputErro
 /// Runs `wair-cli model …`.
 pub fn run(cmd: ModelCommand) -> Result<()> {
     match cmd {
+        ModelCommand::Urdf(args) => {
+            let sc = crate::control::load_scenario(args.config.as_ref())?;
+            let text = sim::urdf::urdf(&sc.plant_config()).map_err(|e| InputError(e.to_string()))?;
+            match &args.out {
+                Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
+                None => print!("{text}"),
+            }
+            Ok(())
+        }
         ModelCommand::Eval(args) => {
             let text = match &args.input {
                 Some(path) => std::fs::read_to_string(path)

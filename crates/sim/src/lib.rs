@@ -5,7 +5,8 @@
 //! joint torques, per-foot contact forces read from Rapier's solver; the robot's sensors — what
 //! the onboard controller is given, and all it is given ([`sensors`], DESIGN §8); the projection
 //! of the plant state to the HROM state, for the metrics and the `truth` comparison mode
-//! ([`projection`]); and the run metrics measured in the plant ([`metrics`]).
+//! ([`projection`]); the run metrics measured in the plant ([`metrics`]); and the plant as URDF
+//! for other simulators ([`urdf`]).
 //!
 //! It must not plan or control: plans come from `colloc`, commands from `onboard`; every number
 //! it reports is measured on the simulated robot. The plant's truth feeds metrics (and the
@@ -43,6 +44,7 @@ pub mod plant;
 pub mod projection;
 pub mod sensors;
 pub mod slope;
+pub mod urdf;
 
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
 pub use error::SimError;

@@ -51,9 +51,9 @@ pub use onboard::LegJoints;
 /// Half extents of the torso collision box (m). The torso box is an assumption (not published).
 pub const TORSO_HALF_EXTENTS: [f64; 3] = [0.23, 0.09, 0.05];
 /// Radius used for the rotational inertia of the thigh and shin rods and of the hip link (m).
-const LINK_RADIUS: f64 = 0.01;
+pub(crate) const LINK_RADIUS: f64 = 0.01;
 /// Radius of the (sphere-like) hip link for its inertia (m).
-const HIP_LINK_RADIUS: f64 = 0.03;
+pub(crate) const HIP_LINK_RADIUS: f64 = 0.03;
 
 /// What the plant applies during one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,7 +139,7 @@ fn matrix_to_quat(r: &Matrix3<f64>) -> rp::Rotation {
     rp::Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize()
 }
 
-fn rod_inertia(m: f64, len: f64) -> rp::Vector {
+pub(crate) fn rod_inertia(m: f64, len: f64) -> rp::Vector {
     let t = m * (len * len / 12.0 + LINK_RADIUS * LINK_RADIUS / 4.0);
     rp::Vector::new(t, t, 0.5 * m * LINK_RADIUS * LINK_RADIUS)
 }
