@@ -182,7 +182,7 @@ pub fn run(a: ControlArgs) -> Result<()> {
     let interrupted = matches!(end, RunEnd::Interrupted);
     let log = session.finish(end).context("finishing the log")?;
     eprintln!(
-        "wair-cli control: {} after {lines} lines: {frames} frames answered, {held} replies held the previous command, {onboard_rejected} frames rejected by the onboard controller{}{}",
+        "wair-cli control: {} after {lines} lines: {frames} frames answered, {held} held the previous command, {onboard_rejected} frames rejected by the onboard controller{}{}",
         if interrupted { "interrupted" } else if result.is_err() { "stopped" } else { "end of input" },
         if skipped > 0 { format!(", {skipped} MPC ticks skipped (solve still running)") } else { String::new() },
         log.map(|p| format!("; log {}", p.display())).unwrap_or_default()

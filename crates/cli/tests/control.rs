@@ -326,16 +326,21 @@ fn ctrl_c_finishes_the_controller_log() {
     assert!(!read.truncated);
 }
 
-/// The JSON Schema itself compiles, and the README's example session is valid against it.
+/// The JSON Schema itself compiles, and the README's example session and controller hello are
+/// valid against it (its bad line is not).
 #[test]
 fn schema_compiles_and_the_readme_session_is_valid() {
     jsonschema::validator_for(&schema()).unwrap();
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
     let (to, from) = (validator("to_controller"), validator("from_controller"));
     let mut n = 0;
-    for line in readme.lines() {
+    for line in readme.lines().filter(|l| !l.contains('…')) {
         for (prefix, v) in [("> ", &to), ("< ", &from)] {
             if let Some(json) = line.strip_prefix(prefix).filter(|l| l.starts_with('{')) {
+                if prefix == "> " && json.contains("NaN") {
+                    assert!(serde_json::from_str::<Value>(json).is_err(), "the bad line is bad");
+                    continue;
+                }
                 let value: Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("{json}: {e}"));
                 let errors: Vec<String> = v.iter_errors(&value).map(|e| e.to_string()).collect();
                 assert!(errors.is_empty(), "README line {json}: {errors:?}");
@@ -343,5 +348,14 @@ fn schema_compiles_and_the_readme_session_is_valid() {
             }
         }
     }
-    assert!(n >= 4, "the README's example session has {n} lines");
+    assert!(n >= 8, "the README's example session has {n} lines");
+    let block = readme.split("<!-- controller-hello -->\n```json\n").nth(1).expect("the hello block");
+    let hello: Value = serde_json::from_str(block.split("\n```").next().unwrap()).unwrap();
+    let errors: Vec<String> = from.iter_errors(&hello).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty() && hello.get("hello").is_some(), "README hello: {errors:?}");
+    // and it is the hello the default controller sends
+    let mut s = Session::spawn(&[]);
+    let live = s.send(r#"{"hello": {"protocol": 1}}"#);
+    assert_eq!(live, hello, "the README's controller hello is out of date");
+    assert!(s.close().success());
 }
