@@ -112,14 +112,14 @@ fn check(config: PlantConfig) {
         let poses = plant.body_poses();
         let mut frames: HashMap<String, (Matrix3<f64>, Vector3<f64>)> = HashMap::new();
         frames.insert("torso".into(), (rot, pos));
-        for leg in 0..4 {
-            for jn in 0..3 {
-                let name = format!("{}_{}", sim::urdf::LEG_NAMES[leg], sim::urdf::JOINT_SUFFIXES[jn]);
+        for (leg_name, q_leg) in sim::urdf::LEG_NAMES.iter().zip(&q) {
+            for (suffix, &angle) in sim::urdf::JOINT_SUFFIXES.iter().zip(q_leg.iter()) {
+                let name = format!("{leg_name}_{suffix}");
                 let j = robot.joints.iter().find(|j| j.name == name).unwrap();
                 let (r, p) = frames[&j.parent.link];
                 let axis = Unit::new_normalize(Vector3::from(j.axis.xyz.0));
                 let p_child = p + r * Vector3::from(j.origin.xyz.0);
-                let r_child = r * Rotation3::from_axis_angle(&axis, q[leg][jn]).into_inner();
+                let r_child = r * Rotation3::from_axis_angle(&axis, angle).into_inner();
                 frames.insert(j.child.link.clone(), (r_child, p_child));
             }
         }
