@@ -306,6 +306,34 @@ fn hello_comes_first_and_names_what_is_wrong() {
     assert!(s.close().success());
 }
 
+/// `--realtime`: plans are used when their solve finishes; the session answers like lockstep.
+#[test]
+fn realtime_timing_answers_and_plans_arrive() {
+    let mut s = Session::spawn(&["--realtime"]);
+    let mut w = World::new();
+    let h = s.send(r#"{"hello": {"protocol": 1, "diagnostics": true}}"#);
+    assert_eq!(h["hello"]["mode"], "realtime");
+    for k in (1..=500).rev() {
+        let f = w.frame(Some(-(k as f64) * 1e-3));
+        s.send(&frame_line(&f));
+    }
+    // Frames come much faster than real time here, so most ticks find the solve still running
+    // and are skipped; a plan must arrive all the same (bounded wait, no clock in the test).
+    let mut first_plan = None;
+    for k in 0..20_000 {
+        let f = w.frame(None);
+        let r = s.send(&frame_line(&f));
+        assert_eq!(r["status"], "ok", "{r}");
+        w.apply(&r);
+        if r["diag"]["plan"]["init"] == false {
+            first_plan = Some(k);
+            break;
+        }
+    }
+    assert!(first_plan.is_some(), "no MPC plan arrived in 20 s of sensor time");
+    assert!(s.close().success());
+}
+
 #[test]
 fn ctrl_c_finishes_the_controller_log() {
     let dir = tmp("sigint");

@@ -5,7 +5,9 @@
 //! receding-horizon planner of `colloc` (on its own thread, with the computational delay
 //! modelled). By default the controller sees only the sensor frames; the `truth` mode hands it
 //! the plant's state, for comparison. It records what the plant did — never what the plan said
-//! — as a [`Summary`] and an MCAP log (`wairlog`).
+//! — as a [`Summary`] and an MCAP log (`wairlog`). The same per-step sequencing ([`stepper`])
+//! also runs behind a process boundary: [`control`] answers the line protocol of [`protocol`]
+//! (`wair-cli control`), [`remote`] is the plant side that drives it through a pipe.
 //!
 //! It must not implement physics, estimation, planning or leg control itself: those stay in
 //! their crates.

@@ -151,7 +151,7 @@ impl Stepper {
                     if let Some(f) = estimate.take() {
                         input = Some(f()?);
                     }
-                    input.ok_or(RunError::Internal("estimate taken twice".into()))
+                    input.ok_or_else(|| RunError::Internal("estimate taken twice".into()))
                 };
                 let mut activated = None;
                 if let Some(t_tick) = self.mpc.try_collect()? {
