@@ -20,8 +20,9 @@ use wairlog::RunEnd;
 /// Arguments of `wair-cli control`.
 #[derive(Args, Debug)]
 pub struct ControlArgs {
-    /// Scenario TOML: the controller's settings (MPC, gait, leg control, estimator, robot and
-    /// `[plant] dt`); the simulated world's (slope, friction, plant) are not used.
+    /// Scenario TOML with the controller's settings: MPC, gait, speed, thrust, lean, leg
+    /// control, estimator, robot, `[plant] dt`. Of the simulated world's, the slope only sets the
+    /// start posture announced in the hello; friction, `[sensors]` and `[plant]` contact are unused.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Write the controller's own MCAP log here (what it saw and decided: /control, /joints,

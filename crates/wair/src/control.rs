@@ -85,8 +85,17 @@ pub enum LineKind {
 
 impl ControlSession {
     /// The controller of `sc` (validated here) with plans applied by `timing`.
+    /// Errors for a scenario whose `estimator` is not `kf`: behind the boundary the controller
+    /// has the sensor frames only.
     pub fn new(sc: &Scenario, timing: Timing) -> Result<Self, RunError> {
         sc.validate()?;
+        if sc.estimator != crate::Estimator::Kf {
+            return Err(RunError::Config(format!(
+                "estimator = \"{}\" needs the plant's state; behind `wair-cli control` the controller has the \
+                 sensor frames only (estimator = \"kf\")",
+                sc.estimator.name()
+            )));
+        }
         let pc = sc.plant_config();
         let params = pc.params();
         let settings = OnboardSettings {
