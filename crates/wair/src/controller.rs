@@ -203,19 +203,13 @@ impl Controller {
 }
 
 impl KfController {
-    /// The robot held still for `hold_s` while the estimator calibrates and settles (module docs
-    /// of [`Controller::start`]).
     /// The estimate, the estimated slope and the feet's ground normals for the MPC.
     fn mpc_input(&self) -> MpcInput {
-        let e = self.onboard.estimate();
-        MpcInput {
-            x: e.x,
-            slope: Some(e.slope),
-            normals: Some(e.foot_normals),
-            grounds: Some(e.foot_grounds),
-        }
+        MpcInput::from_estimate(self.onboard.estimate())
     }
 
+    /// The robot held still for `hold_s` while the estimator calibrates and settles (module docs
+    /// of [`Controller::start`]).
     fn start(&mut self, plant: &mut Plant) -> Result<MpcInput, RunError> {
         let dt = plant.dt();
         let n = (self.hold_s / dt).round() as i64;

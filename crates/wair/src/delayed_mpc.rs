@@ -25,6 +25,14 @@ pub struct MpcInput {
     pub grounds: Option<[colloc::FootGround; hrom::N_LEGS]>,
 }
 
+impl MpcInput {
+    /// The onboard estimator's output as the MPC's input: the estimate, the estimated slope and
+    /// the ground under each foot.
+    pub fn from_estimate(e: &onboard::Estimate) -> Self {
+        Self { x: e.x, slope: Some(e.slope), normals: Some(e.foot_normals), grounds: Some(e.foot_grounds) }
+    }
+}
+
 /// One request: plan from `input` at time `t` (s).
 struct Job {
     t: f64,
@@ -114,6 +122,31 @@ impl DelayedMpc {
         let (t, r) = self.done.recv().map_err(|_| RunError::MpcWorker { what: "the MPC worker panicked" })?;
         r?;
         Ok(Some(t))
+    }
+
+    /// Whether a solve is in flight (submitted, not yet collected).
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    /// Like [`Self::collect`] without waiting: `Ok(Some(t))` if the solve in flight has finished
+    /// (its plan is in the slot), `Ok(None)` if it is still running or nothing was in flight.
+    pub fn try_collect(&mut self) -> Result<Option<f64>, RunError> {
+        if !self.pending {
+            return Ok(None);
+        }
+        match self.done.try_recv() {
+            Ok((t, r)) => {
+                self.pending = false;
+                r?;
+                Ok(Some(t))
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => Ok(None),
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.pending = false;
+                Err(RunError::MpcWorker { what: "the MPC worker panicked" })
+            }
+        }
     }
 
     /// Solves at once (no delay): submit and collect.
