@@ -135,9 +135,9 @@ fn climbs_a_wall_and_an_overhang() {
 }
 
 /// The thrust-less recipe (`configs/thrustless.toml`) with the estimator: 2 m within 1 cm of slip
-/// per stance at 0° and 20° (measured 2.27 / 5.80 mm); at 30° and 38° it still climbs the 2 m
-/// without a fall, but one front foot drags 47–61 mm per stance (README, "Thrusters off") — the
-/// claim guarded there is the climb, not the slip.
+/// per stance at 0° and 20° (measured 2.29 / 9.65 mm — 20° is close to the bound); at 30° and 38°
+/// it still climbs the 2 m without a fall, but one front foot drags 59 / 47 mm per stance (README,
+/// "Thrusters off") — the claim guarded there is the climb, not the slip.
 #[test]
 fn thrustless_recipe_with_the_estimator() {
     let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
