@@ -1,8 +1,11 @@
-//! `wair-cli`: the command line of wair — simulate, sweep, campaign, plan, model, report.
+//! `wair-cli`: the command line of wair — simulate, sweep, campaign, control, drive, plan, model,
+//! report.
 //!
 //! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O), 2 bad input (config,
 //! flags, JSON), reported with the name of the offending field or path.
 mod campaign;
+mod control;
+mod drive;
 mod model;
 mod plan;
 mod report;
@@ -28,6 +31,12 @@ enum Command {
     /// Run a campaign (slopes × cases × variants × seeds from a spec), resumable and shardable;
     /// `campaign merge DIR… --out TABLE` tabulates success rates.
     Campaign(campaign::CampaignArgs),
+    /// Run wair's onboard controller and MPC behind newline-delimited JSON on stdin/stdout, for
+    /// another simulator or a robot bridge (protocol: README, docs/protocol/).
+    Control(control::ControlArgs),
+    /// Drive a controller process (default `wair-cli control`) with the Rapier plant over pipes:
+    /// `simulate` through the process boundary.
+    Drive(drive::DriveArgs),
     /// Solve one open-loop trajectory optimisation from standing still.
     Plan(plan::PlanArgs),
     /// Evaluate the reduced-order model HROM (f_ROM, feet, ground model, Jacobians) from JSON.
@@ -50,6 +59,8 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::simulate(a),
         Command::Sweep(a) => simulate::sweep(a),
         Command::Campaign(a) => campaign::run(a),
+        Command::Control(a) => control::run(a),
+        Command::Drive(a) => drive::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Model(cmd) => model::run(cmd),
         Command::Config(a) => simulate::config(a),

@@ -5,9 +5,9 @@
 //! joint torques, per-foot contact forces read from Rapier's solver; the robot's sensors — what
 //! the onboard controller is given, and all it is given ([`sensors`], DESIGN §8); the projection
 //! of the plant state to the HROM state, for the metrics and the `truth` comparison mode
-//! ([`projection`]); the run metrics measured in the plant ([`metrics`]); and the disturbances
+//! ([`projection`]); the run metrics measured in the plant ([`metrics`]); the disturbances
 //! and faults the world inflicts on the robot — pushes, model error, a friction patch, actuator
-//! faults ([`disturbance`]).
+//! faults ([`disturbance`]); and the plant as URDF for other simulators ([`urdf`]).
 //!
 //! It must not plan or control: plans come from `colloc`, commands from `onboard`; every number
 //! it reports is measured on the simulated robot. The plant's truth feeds metrics (and the
@@ -47,6 +47,7 @@ pub mod projection;
 pub mod sensors;
 pub mod slope;
 pub mod terrain;
+pub mod urdf;
 
 pub use config::{InitialPose, JointRanges, NoiseConfig, PlantConfig, Robot};
 pub use disturbance::{DisturbanceConfig, Disturbances, ModelError, TimingFault};

@@ -53,9 +53,9 @@ pub use onboard::LegJoints;
 /// Half extents of the torso collision box (m). The torso box is an assumption (not published).
 pub const TORSO_HALF_EXTENTS: [f64; 3] = [0.23, 0.09, 0.05];
 /// Radius used for the rotational inertia of the thigh and shin rods and of the hip link (m).
-const LINK_RADIUS: f64 = 0.01;
+pub(crate) const LINK_RADIUS: f64 = 0.01;
 /// Radius of the (sphere-like) hip link for its inertia (m).
-const HIP_LINK_RADIUS: f64 = 0.03;
+pub(crate) const HIP_LINK_RADIUS: f64 = 0.03;
 
 /// What the plant applies during one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,7 +146,7 @@ fn matrix_to_quat(r: &Matrix3<f64>) -> rp::Rotation {
     rp::Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize()
 }
 
-fn rod_inertia(m: f64, len: f64) -> rp::Vector {
+pub(crate) fn rod_inertia(m: f64, len: f64) -> rp::Vector {
     let t = m * (len * len / 12.0 + LINK_RADIUS * LINK_RADIUS / 4.0);
     rp::Vector::new(t, t, 0.5 * m * LINK_RADIUS * LINK_RADIUS)
 }
@@ -481,6 +481,21 @@ impl Plant {
         }
         let here = self.terrain.locate(&m.position);
         (m.segment, m.arc_length, m.height) = (here.segment, here.s, here.height);
+        if !self.terrain.is_single() {
+            // On a terrain the COM's nearest facet is ambiguous in a valley (the robot standing on
+            // the floor next to a wall is nearer the wall): progress is where the feet are —
+            // their mean arc length —, the surface under the robot the facet under most feet.
+            let feet = m.feet.map(|f| self.terrain.locate(&f.position));
+            m.arc_length = feet.iter().map(|l| l.s).sum::<f64>() / N_LEGS as f64;
+            let mut count = [0usize; crate::terrain::MAX_SEGMENTS];
+            for l in &feet {
+                count[l.segment.min(crate::terrain::MAX_SEGMENTS - 1)] += 1;
+            }
+            let best = (0..crate::terrain::MAX_SEGMENTS).max_by_key(|&k| (count[k], k)).unwrap_or(0);
+            m.segment = best;
+            let f = &self.terrain.facets()[best.min(self.terrain.facets().len() - 1)];
+            m.height = (m.position - f.start).dot(&f.normal);
+        }
         if with_contacts {
             m.torso_contact =
                 slope::contact_force(&self.world, &self.ground, self.torso_collider, self.config.dt).1;

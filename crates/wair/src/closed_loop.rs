@@ -12,15 +12,12 @@
 //! started from the estimate; the controller acts on the active plan; the plant steps; the
 //! metrics and the log take the plant's truth.
 use crate::controller::Controller;
-use crate::delayed_mpc::{copy_plan, DelayedMpc};
 use crate::faults::{PlanTiming, Robustness, World};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
-use crate::summary::{RunRecord, Summary, TickStats};
+use crate::stepper::{Stepper, Timing};
+use crate::summary::{RunRecord, Summary};
 use crate::RunError;
-use colloc::{Mpc, Plan};
-use hrom::Model;
-use onboard::{ActivePlan, ContactSchedule, Knots};
 use sim::{Metrics, Plant, PlantInput};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -98,7 +95,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
     Ok(RunOutput { summary, log })
 }
 
-fn check_writable(path: &std::path::Path) -> Result<(), RunError> {
+pub(crate) fn check_writable(path: &std::path::Path) -> Result<(), RunError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     if !dir.is_dir() {
         return Err(RunError::Summary {
@@ -118,24 +115,6 @@ pub fn write_summary(path: &std::path::Path, s: &Summary) -> Result<(), RunError
     std::fs::rename(&tmp, path).map_err(err)
 }
 
-/// The plan the legs follow: the MPC's latest plan activated into the onboard's fixed buffers,
-/// and a copy of it for the log.
-struct Active {
-    onboard: ActivePlan,
-    plan: Plan,
-    schedule: ContactSchedule,
-}
-
-impl Active {
-    fn activate(&mut self, plan: &Plan, slope: f64) -> Result<(), RunError> {
-        copy_plan(&mut self.plan, plan);
-        let p = &self.plan;
-        let knots = Knots { t: &p.t, x: &p.x, xdot: &p.xdot, u: &p.u, stance: &p.stance };
-        self.onboard.load(&knots, self.schedule, slope)?;
-        Ok(())
-    }
-}
-
 fn simulate(
     sc: &Scenario,
     mut plant: Plant,
@@ -143,79 +122,38 @@ fn simulate(
     hooks: &RunHooks,
 ) -> Result<(Summary, End), RunError> {
     let wall = Instant::now();
+    // the controller's model is the nominal one, whatever [disturbances.model] does to the plant
     let params = sc.nominal_params();
-    let model = Model::new(params, plant.slope())?;
-    let settings = sc.mpc_settings(&params);
-    let g = settings.problem.gait;
-    let schedule = ContactSchedule { period: g.period, duty: g.duty, phase_offset: g.phase_offset };
-    let mpc = Mpc::new(model, settings)?;
-    let mut active = Active { onboard: ActivePlan::default(), plan: mpc.plan().clone(), schedule };
-    let mut mpc = DelayedMpc::spawn(mpc);
+    let plan_timing = PlanTiming::new(&sc.disturbances.timing, sc.seed, plant.dt());
+    let mut stepper = Stepper::new(sc, &params, plant.slope(), Timing::of(sc))?.with_plan_timing(plan_timing);
     let mut ctl = Controller::new(sc, &plant)?;
     let dt = plant.dt();
-    let steps_per_mpc = sc.steps_per_mpc() as u64;
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
     let mut metrics =
         Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
-    let mut stats = TickStats::default();
     let mut steps: u64 = 0;
     let start = *plant.measurement();
     let fall = FallRule::new(sc);
     let mut world = World::new(&sc.disturbances, sc.seed)?;
-    let mut timing = PlanTiming::new(&sc.disturbances.timing, sc.seed, dt);
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
     let input0 = ctl.start(&mut plant)?;
-    mpc.solve(0.0, &input0)?;
-    let init_ms = {
-        let plan = mpc.plan();
-        if let Some(r) = rec.as_deref_mut() {
-            r.mpc(0.0, &plan)?;
-        }
-        active.activate(&plan, input0.slope.unwrap_or(plant.slope()))?;
-        plan.report.solve_time_s * 1e3
-    };
+    stepper.start(0.0, &input0)?;
+    if let Some(r) = rec.as_deref_mut() {
+        r.mpc(0.0, stepper.plan())?;
+    }
     let mut input = PlantInput::default();
     let end = loop {
         let t = plant.time();
         if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             break End::Interrupted;
         }
-        ctl.observe(&mut plant, &active.onboard)?;
-        if steps > 0 && steps % steps_per_mpc == 0 {
-            let input = ctl.estimate(&plant)?;
-            let slope = input.slope;
-            if sc.delay {
-                if let Some(t_tick) = mpc.collect()? {
-                    let plan = mpc.plan();
-                    stats.record(&plan);
-                    if let Some(r) = rec.as_deref_mut() {
-                        r.mpc(t_tick, &plan)?;
-                    }
-                    let s = slope.unwrap_or(plant.slope());
-                    if timing.arrive(&plan, s, steps) {
-                        active.activate(&plan, s)?;
-                    }
-                }
-                mpc.submit(t, &input)?;
-            } else {
-                mpc.solve(t, &input)?;
-                let plan = mpc.plan();
-                stats.record(&plan);
-                if let Some(r) = rec.as_deref_mut() {
-                    r.mpc(t, &plan)?;
-                }
-                let s = slope.unwrap_or(plant.slope());
-                if timing.arrive(&plan, s, steps) {
-                    active.activate(&plan, s)?;
-                }
-            }
+        ctl.observe(&mut plant, stepper.active())?;
+        if let (Some(t_tick), Some(r)) = (stepper.step(t, || ctl.estimate(&plant))?, rec.as_deref_mut()) {
+            r.mpc(t_tick, stepper.plan())?;
         }
-        if let Some((plan, s)) = timing.due(steps) {
-            active.activate(plan, s)?;
-        }
-        let planned_stance = ctl.act(&plant, &active.onboard, &params, sc.thrust, &mut input)?;
+        let planned_stance = ctl.act(&plant, stepper.active(), &params, sc.thrust, &mut input)?;
         let applied = world.actuate(&mut plant, &input, &mut ctl);
         plant.step(&applied)?;
         steps += 1;
@@ -229,7 +167,7 @@ fn simulate(
                 }
             }
             if steps % scene_every == 0 {
-                r.scene(&plant, meas, plant.applied(), Some(&active.plan))?;
+                r.scene(&plant, meas, plant.applied(), Some(stepper.plan()))?;
             }
         }
         let climbed = meas.arc_length - start.arc_length;
@@ -249,7 +187,8 @@ fn simulate(
         }
     };
     // A solve still in flight when the run ends is joined and dropped.
-    drop(mpc);
+    let robustness = Robustness::record(sc, &plant, &world, stepper.plan_timing(), &ctl);
+    let (mut stats, init_ms) = stepper.finish();
     metrics.finish();
     let record = RunRecord {
         scenario: sc,
@@ -262,24 +201,24 @@ fn simulate(
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
         end: &end,
-        robustness: Robustness::record(sc, &plant, &world, &timing, &ctl),
+        robustness,
     };
     Ok((Summary::assemble(record), end))
 }
 
 /// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the normal
 /// of the surface under the COM, or sliding `fall_slide_m` back along the surface.
-struct FallRule {
+pub(crate) struct FallRule {
     cos_tilt_max: f64,
     slide_m: f64,
 }
 
 impl FallRule {
-    fn new(sc: &Scenario) -> Self {
+    pub(crate) fn new(sc: &Scenario) -> Self {
         Self { cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(), slide_m: sc.fall_slide_m }
     }
 
-    fn judge(&self, m: &sim::Measurement, terrain: &sim::Terrain, climbed: f64) -> Option<End> {
+    pub(crate) fn judge(&self, m: &sim::Measurement, terrain: &sim::Terrain, climbed: f64) -> Option<End> {
         let up = if terrain.is_single() {
             m.rotation[(2, 2)]
         } else {

@@ -29,6 +29,32 @@ pub struct MpcInput {
     pub thrust_max: Option<f64>,
 }
 
+impl MpcInput {
+    /// The onboard estimator's output as the MPC's input: the estimate, the estimated slope and
+    /// the ground under each foot.
+    pub fn from_estimate(e: &onboard::Estimate) -> Self {
+        Self {
+            x: e.x,
+            slope: Some(e.slope),
+            normals: Some(e.foot_normals),
+            grounds: Some(e.foot_grounds),
+            mu: None,
+            thrust_max: None,
+        }
+    }
+
+    /// The onboard controller's input for the MPC: [`Self::from_estimate`] plus the controller's
+    /// answers ([`onboard::adapt`]): the adapted μ_plan and, with thrusters (`thrust`), the
+    /// planner's T_max.
+    pub fn from_onboard(o: &onboard::Onboard, thrust: bool) -> Self {
+        Self {
+            mu: Some(o.planner_mu()),
+            thrust_max: thrust.then(|| o.planner_thrust_max()),
+            ..Self::from_estimate(o.estimate())
+        }
+    }
+}
+
 /// One request: plan from `input` at time `t` (s).
 struct Job {
     t: f64,
@@ -124,6 +150,31 @@ impl DelayedMpc {
         let (t, r) = self.done.recv().map_err(|_| RunError::MpcWorker { what: "the MPC worker panicked" })?;
         r?;
         Ok(Some(t))
+    }
+
+    /// Whether a solve is in flight (submitted, not yet collected).
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    /// Like [`Self::collect`] without waiting: `Ok(Some(t))` if the solve in flight has finished
+    /// (its plan is in the slot), `Ok(None)` if it is still running or nothing was in flight.
+    pub fn try_collect(&mut self) -> Result<Option<f64>, RunError> {
+        if !self.pending {
+            return Ok(None);
+        }
+        match self.done.try_recv() {
+            Ok((t, r)) => {
+                self.pending = false;
+                r?;
+                Ok(Some(t))
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => Ok(None),
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.pending = false;
+                Err(RunError::MpcWorker { what: "the MPC worker panicked" })
+            }
+        }
     }
 
     /// Solves at once (no delay): submit and collect.

@@ -62,6 +62,7 @@ struct Queued {
     due: u64,
     plan: Plan,
     slope: f64,
+    t_tick: f64,
 }
 
 /// The MPC computer's side: when a collected plan reaches the legs (module docs).
@@ -93,10 +94,10 @@ impl PlanTiming {
         }
     }
 
-    /// A plan collected at physics step `now` with the slope to activate it on: `true` if it
-    /// reaches the legs at once (no timing fault, or this plan's delay rounds to zero); else it
-    /// is queued ([`Self::due`]) or dropped.
-    pub(crate) fn arrive(&mut self, plan: &Plan, slope: f64, now: u64) -> bool {
+    /// A plan computed at the tick of time `t_tick` (s), collected at physics step `now`, with
+    /// the slope to activate it on: `true` if it reaches the legs at once (no timing fault, or
+    /// this plan's delay rounds to zero); else it is queued ([`Self::due`]) or dropped.
+    pub(crate) fn arrive(&mut self, plan: &Plan, slope: f64, now: u64, t_tick: f64) -> bool {
         if self.cfg.is_none() {
             return true;
         }
@@ -114,7 +115,7 @@ impl PlanTiming {
         }
         let mut p = self.pool.pop().unwrap_or_else(|| plan.clone());
         crate::delayed_mpc::copy_plan(&mut p, plan);
-        self.queue.push(Queued { due: now + delay, plan: p, slope });
+        self.queue.push(Queued { due: now + delay, plan: p, slope, t_tick });
         self.delayed += 1;
         false
     }
@@ -125,9 +126,9 @@ impl PlanTiming {
         }
     }
 
-    /// The plan that reaches the legs at physics step `now`, with its slope: the newest queued
-    /// one that is due (older ones are superseded and dropped from the queue).
-    pub(crate) fn due(&mut self, now: u64) -> Option<(&Plan, f64)> {
+    /// The plan that reaches the legs at physics step `now`, with its slope and tick time: the
+    /// newest queued one that is due (older ones are superseded and dropped from the queue).
+    pub(crate) fn due(&mut self, now: u64) -> Option<(&Plan, f64, f64)> {
         if self.queue.is_empty() {
             return None;
         }
@@ -141,7 +142,7 @@ impl PlanTiming {
             self.pool.push(q.plan);
         }
         let q = self.out.insert(newest);
-        Some((&q.plan, q.slope))
+        Some((&q.plan, q.slope, q.t_tick))
     }
 }
 
@@ -175,7 +176,7 @@ impl Robustness {
         sc: &crate::Scenario,
         plant: &Plant,
         world: &World,
-        timing: &PlanTiming,
+        timing: Option<&PlanTiming>,
         ctl: &Controller,
     ) -> Self {
         let (mu_final, mu_low, slips, thrust) = match ctl.kf() {
@@ -193,8 +194,8 @@ impl Robustness {
             mu_plan_final: mu_final,
             mu_plan_lowest: mu_low,
             thrust_max_plan_final: if sc.thrust { thrust } else { 0.0 },
-            plans_dropped: timing.dropped,
-            plans_delayed: timing.delayed,
+            plans_dropped: timing.map_or(0, |t| t.dropped),
+            plans_delayed: timing.map_or(0, |t| t.delayed),
         }
     }
 }
@@ -222,25 +223,25 @@ mod tests {
         let p1 = plan(1.0);
         let p2 = plan(2.0);
         let mut none = PlanTiming::new(&TimingFault::default(), 0, 1e-3);
-        assert!(none.arrive(&p1, 0.1, 20) && none.due(20).is_none());
+        assert!(none.arrive(&p1, 0.1, 20, 0.0) && none.due(20).is_none());
         let cfg = TimingFault { extra_delay_s: 0.02, ..Default::default() };
         let mut t = PlanTiming::new(&cfg, 0, 1e-3);
-        assert!(!t.arrive(&p1, 0.1, 20));
+        assert!(!t.arrive(&p1, 0.1, 20, 0.0));
         assert!(t.due(39).is_none());
-        assert!(!t.arrive(&p2, 0.2, 40));
-        let (p, s) = t.due(40).unwrap();
+        assert!(!t.arrive(&p2, 0.2, 40, 0.0));
+        let (p, s, _) = t.due(40).unwrap();
         assert_eq!((p.t[0], s), (1.0, 0.1));
         assert!(t.due(59).is_none());
         assert_eq!(t.due(60).unwrap().0.t[0], 2.0);
         // jitter can overtake: a plan due before an older one drops the older
         let mut t = PlanTiming::new(&cfg, 0, 1e-3);
-        t.arrive(&p1, 0.1, 20);
-        t.arrive(&p2, 0.2, 40);
+        t.arrive(&p1, 0.1, 20, 0.0);
+        t.arrive(&p2, 0.2, 40, 0.0);
         assert_eq!(t.due(100).unwrap().0.t[0], 2.0);
         assert!(t.due(200).is_none());
         // drops: about the configured share
         let mut t = PlanTiming::new(&TimingFault { drop_rate: 0.3, ..Default::default() }, 5, 1e-3);
-        let passed = (0..1000).filter(|&k| t.arrive(&p1, 0.0, k)).count();
+        let passed = (0..1000).filter(|&k| t.arrive(&p1, 0.0, k, 0.0)).count();
         assert!((650..750).contains(&passed), "{passed}");
         assert_eq!(t.dropped as usize, 1000 - passed);
     }

@@ -5,7 +5,9 @@
 //! receding-horizon planner of `colloc` (on its own thread, with the computational delay
 //! modelled). By default the controller sees only the sensor frames; the `truth` mode hands it
 //! the plant's state, for comparison. It records what the plant did — never what the plan said
-//! — as a [`Summary`] and an MCAP log (`wairlog`).
+//! — as a [`Summary`] and an MCAP log (`wairlog`). The same per-step sequencing ([`stepper`])
+//! also runs behind a process boundary: [`control`] answers the line protocol of [`protocol`]
+//! (`wair-cli control`), [`remote`] is the plant side that drives it through a pipe.
 //!
 //! It must not implement physics, estimation, planning or leg control itself: those stay in
 //! their crates.
@@ -18,11 +20,15 @@
 //! ```
 pub mod campaign;
 pub mod closed_loop;
+pub mod control;
 mod controller;
 pub mod delayed_mpc;
 pub mod faults;
+pub mod protocol;
 pub mod recorder;
+pub mod remote;
 pub mod scenario;
+pub mod stepper;
 pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};
@@ -64,6 +70,9 @@ pub enum RunError {
     /// A bug: state went missing.
     #[error("internal error: {0}")]
     Internal(String),
+    /// The link to a controller in another process failed ([`remote`]).
+    #[error("controller link: {0}")]
+    Link(#[from] remote::LinkError),
     /// Writing the log failed.
     #[error("log: {0}")]
     Log(#[from] wairlog::Error),
