@@ -1,10 +1,10 @@
 //! The closed loop's hooks for `[disturbances]` (DESIGN §6: the simulated world) and what the
 //! controller did about them (`[adaptation]`, [`onboard::adapt`]).
 //!
-//! - [`World`]: the world's side of a physics step — pushes and the actuator model of
+//! - `World`: the world's side of a physics step — pushes and the actuator model of
 //!   [`sim::Disturbances`] between the controller's command and the plant, and the propulsion
 //!   unit's fault report to the controller.
-//! - [`PlanTiming`]: the MPC computer's side — extra computational delay, tick jitter and
+//! - `PlanTiming`: the MPC computer's side — extra computational delay, tick jitter and
 //!   dropped ticks ([`sim::TimingFault`]): a collected plan reaches the legs later, or never.
 //! - [`Robustness`]: the summary's record of both.
 //!

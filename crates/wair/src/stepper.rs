@@ -18,7 +18,7 @@
 //! machine), [`Timing::Immediate`] (no delay: solved and activated within the tick) or
 //! [`Timing::Realtime`] (a robot: activated at the first step after the solve finishes; a tick
 //! whose predecessor is still solving is skipped and counted). A faulty MPC computer
-//! ([`sim::TimingFault`]: extra delay, jitter, dropped ticks; [`Stepper::with_plan_timing`])
+//! ([`sim::TimingFault`]: extra delay, jitter, dropped ticks; `Stepper::with_plan_timing`)
 //! holds collected plans back or loses them on top of that.
 use crate::delayed_mpc::{copy_plan, DelayedMpc, MpcInput};
 use crate::faults::PlanTiming;
