@@ -300,7 +300,7 @@ impl DisturbanceConfig {
     /// Whether nothing is disturbed (a push jitter without pushes disturbs nothing).
     pub fn is_nominal(&self) -> bool {
         let jitter = if self.pushes.is_empty() { PushJitter::default() } else { self.push_jitter };
-        *self == Self { push_jitter: jitter, ..Self::default() }
+        Self { push_jitter: jitter, ..self.clone() } == Self::default()
     }
 
     /// Checks every field; the error names it (`disturbances.pushes[1].impulse_ns`, …).
@@ -540,6 +540,15 @@ mod tests {
     fn empty_is_nominal_and_passes_commands_through() {
         let cfg: DisturbanceConfig = toml::from_str("").unwrap();
         assert!(cfg.is_nominal());
+        // a jitter without pushes disturbs nothing; a push, with or without jitter, does
+        let jitter: DisturbanceConfig =
+            toml::from_str("push_jitter = { time_s = 0.25, direction_deg = 15.0 }").unwrap();
+        assert!(jitter.is_nominal());
+        let push: DisturbanceConfig =
+            toml::from_str("pushes = [{ impulse_ns = 1.0, t_s = 1.0 }]\npush_jitter = { time_s = 0.25 }")
+                .unwrap();
+        assert!(!push.is_nominal());
+        assert!(!DisturbanceConfig { push_jitter: PushJitter::default(), ..push }.is_nominal());
         let mut d = Disturbances::new(&cfg, 3).unwrap();
         let mut plant = Plant::new(PlantConfig { slope_deg: 30.0, ..Default::default() }).unwrap();
         let cmd = PlantInput { thrust: Vector3::new(1.0, 2.0, 3.0), ..Default::default() };
