@@ -63,8 +63,6 @@ pub struct Metrics {
     pub stances: Vec<StanceRecord>,
     /// Peak friction-cone use per leg over the run (–).
     pub peak_cone_use: [f64; N_LEGS],
-    /// Number of loaded contact samples with cone use > 1 (the foot was sliding).
-    pub cone_violations: usize,
     /// Peak |τ| per leg and joint (frontal, sagittal, knee) of the applied torques (N·m).
     pub peak_torque: [Vector3<f64>; N_LEGS],
     /// Peak thrust magnitude (N).
@@ -89,7 +87,6 @@ impl Metrics {
             open: [None; N_LEGS],
             stances: Vec::new(),
             peak_cone_use: [0.0; N_LEGS],
-            cone_violations: 0,
             peak_torque: [Vector3::zeros(); N_LEGS],
             peak_thrust: 0.0,
             cone_samples: Vec::with_capacity(1 << 16),
@@ -114,9 +111,6 @@ impl Metrics {
             let cu = cone_use(&foot.force, self.mu);
             if let Some(c) = cu {
                 self.peak_cone_use[leg] = self.peak_cone_use[leg].max(c);
-                if c > 1.0 + 1e-9 {
-                    self.cone_violations += 1;
-                }
             }
             if foot.contact {
                 if let Some(c) = cu {

@@ -27,11 +27,11 @@ fn main() -> Result<(), wairlog::Error> {
         let ns = ns_from_secs(t);
         let x = 0.15 * t;
         let c = k % 500 < 250;
-        w.write_grf(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0 + t]; 4], [[x, 0.0, 0.0]; 4]))?;
-        w.write_cone_use(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))?;
-        w.write_thrust(ns, &ThrustSample::new([-30.0, 0.0, 10.0 + t], 62.0))?;
-        w.write_joints(ns, &JointSample::new([t; 12], [0.5; 12], [1.5; 12]))?;
-        w.write_body(
+        w.write(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0 + t]; 4], [[x, 0.0, 0.0]; 4]))?;
+        w.write(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))?;
+        w.write(ns, &ThrustSample::new([-30.0, 0.0, 10.0 + t], 62.0))?;
+        w.write(ns, &JointSample::new([t; 12], [0.5; 12], [1.5; 12]))?;
+        w.write(
             ns,
             &BodySample {
                 position: [x, 0.0, 0.2585],
@@ -57,11 +57,11 @@ fn main() -> Result<(), wairlog::Error> {
             w.write_scene(ns, &frame)?;
         }
         if k % 20 == 0 {
-            w.write_mpc(
+            w.write(
                 ns,
                 &MpcSample { solve_ms: 3.5, status: "Converged".into(), scp_iterations: 4, max_defect: 1e-7 },
             )?;
-            w.write_plan(
+            w.write(
                 ns,
                 &PlanSample {
                     t0: t,

@@ -24,8 +24,8 @@
 //! = 0`): no worker pool, and two runs that log the same messages give byte-identical files.
 //!
 //! Errors: the SDK reports a failing sink only as a `tracing` warning. The file under the MCAP
-//! writer therefore latches the first I/O error, and the next `write_*` call (or `finish`) returns
-//! it as [`Error::Write`] naming the file.
+//! writer therefore latches the first I/O error, and the next `write` or `write_scene` call (or
+//! `finish`) returns it as [`Error::Write`] naming the file.
 
 use std::any::TypeId;
 use std::collections::BTreeMap;
@@ -43,7 +43,6 @@ use serde::{Deserialize, Serialize};
 use crate::error::Error;
 use crate::live::{LiveServer, Pacer};
 use crate::scene::{frame_transforms, scene_update, terrain_update, SceneFrame, SceneStyle};
-use crate::series::{BodySample, ConeSample, GrfSample, JointSample, MpcSample, PlanSample, ThrustSample};
 use crate::topics::{WairTopic, FORMAT, RUN_METADATA, TOPIC_SCENE, TOPIC_TERRAIN, TOPIC_TF};
 
 /// Sim time in seconds → log time in nanoseconds (negative or non-finite times clamp to 0).
@@ -430,62 +429,6 @@ impl LogWriter {
         self.logged(TOPIC_TF, t_ns)?;
         self.scene.log_with_time(&scene_update(t_ns, frame, &self.style), t_ns);
         self.logged(TOPIC_SCENE, t_ns)
-    }
-
-    /// Writes a `/grf` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_grf(&mut self, t_ns: u64, s: &GrfSample) -> Result<(), Error> {
-        self.write(t_ns, s)
-    }
-
-    /// Writes a `/cone_use` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_cone_use(&mut self, t_ns: u64, s: &ConeSample) -> Result<(), Error> {
-        self.write(t_ns, s)
-    }
-
-    /// Writes a `/thrust` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_thrust(&mut self, t_ns: u64, s: &ThrustSample) -> Result<(), Error> {
-        self.write(t_ns, s)
-    }
-
-    /// Writes a `/joints` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_joints(&mut self, t_ns: u64, s: &JointSample) -> Result<(), Error> {
-        self.write(t_ns, s)
-    }
-
-    /// Writes a `/body` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_body(&mut self, t_ns: u64, s: &BodySample) -> Result<(), Error> {
-        self.write(t_ns, s)
-    }
-
-    /// Writes an `/mpc` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_mpc(&mut self, t_ns: u64, s: &MpcSample) -> Result<(), Error> {
-        self.write(t_ns, s)
-    }
-
-    /// Writes a `/plan` sample ([`LogWriter::write`]).
-    ///
-    /// # Errors
-    /// As [`LogWriter::write`].
-    pub fn write_plan(&mut self, t_ns: u64, s: &PlanSample) -> Result<(), Error> {
-        self.write(t_ns, s)
     }
 
     fn run_metadata(&self, end: &RunEnd) -> BTreeMap<String, String> {

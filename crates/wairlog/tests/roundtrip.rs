@@ -66,14 +66,14 @@ fn write_steps(w: &mut LogWriter, steps: u64) -> BTreeMap<&'static str, u64> {
         let t = k as f64 * 1e-3;
         let ns = ns_from_secs(t);
         let c = k % 250 < 125;
-        w.write_grf(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0]; 4], [[0.1 * t, 0.0, 0.0]; 4]))
+        w.write(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0]; 4], [[0.1 * t, 0.0, 0.0]; 4]))
             .unwrap();
-        w.write_cone_use(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))
+        w.write(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))
             .unwrap();
-        w.write_thrust(ns, &ThrustSample::new([-30.0, 0.0, 10.0], 62.0)).unwrap();
+        w.write(ns, &ThrustSample::new([-30.0, 0.0, 10.0], 62.0)).unwrap();
         let q = [0.1 * k as f64; 12];
-        w.write_joints(ns, &JointSample::new(q, [0.5; 12], [1.5; 12])).unwrap();
-        w.write_body(
+        w.write(ns, &JointSample::new(q, [0.5; 12], [1.5; 12])).unwrap();
+        w.write(
             ns,
             &BodySample {
                 position: [0.15 * t, 0.0, 0.2585],
@@ -88,12 +88,12 @@ fn write_steps(w: &mut LogWriter, steps: u64) -> BTreeMap<&'static str, u64> {
             w.write_scene(ns, &frame(t)).unwrap();
         }
         if k % 20 == 0 {
-            w.write_mpc(
+            w.write(
                 ns,
                 &MpcSample { solve_ms: 3.5, status: "Converged".into(), scp_iterations: 4, max_defect: 1e-7 },
             )
             .unwrap();
-            w.write_plan(
+            w.write(
                 ns,
                 &PlanSample {
                     t0: t,
@@ -500,7 +500,7 @@ fn end_statuses_are_recorded() {
     {
         let path = dir.join(format!("run{i}.mcap"));
         let mut w = LogWriter::create(&path).unwrap();
-        w.write_thrust(5, &ThrustSample::new([0.0, 0.0, 1.0], 62.0)).unwrap();
+        w.write(5, &ThrustSample::new([0.0, 0.0, 1.0], 62.0)).unwrap();
         w.finish(end.clone()).unwrap();
         let buf = std::fs::read(&path).unwrap();
         mcap::read::footer(&buf).expect("footer");

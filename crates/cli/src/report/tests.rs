@@ -62,14 +62,14 @@ fn synthetic_log(dir: &Path, slope_deg: f64, topics: Topics) -> PathBuf {
         let force: [[f64; 3]; 4] =
             std::array::from_fn(|i| if contact[i] { [-5.0, 0.0, 15.0 + 5.0 * s] } else { [0.0; 3] });
         if topics.grf {
-            w.write_grf(ns, &GrfSample::new(contact, force, pos)).expect("grf");
+            w.write(ns, &GrfSample::new(contact, force, pos)).expect("grf");
         }
         if topics.joints {
             let a: [f64; 12] = std::array::from_fn(|j| 0.1 * j as f64 + 0.2 * s);
-            w.write_joints(ns, &JointSample::new(a, [0.0; 12], a.map(|x| 3.0 * x))).expect("joints");
+            w.write(ns, &JointSample::new(a, [0.0; 12], a.map(|x| 3.0 * x))).expect("joints");
         }
         if topics.thrust {
-            w.write_thrust(ns, &ThrustSample::new([-10.0 * s, 0.0, 2.0], 62.0)).expect("thrust");
+            w.write(ns, &ThrustSample::new([-10.0 * s, 0.0, 2.0], 62.0)).expect("thrust");
         }
         if topics.scene && k % 10 == 0 {
             let body =
