@@ -14,6 +14,18 @@ pub enum CollocError {
         /// Human-readable allowed range.
         allowed: &'static str,
     },
+    /// A size above its bound in [`crate::bounds`] (memory and time of a solve).
+    #[error("invalid value for `{field}`: {value} is above {max} ({why})")]
+    TooLarge {
+        /// Name of the field, e.g. `knots`.
+        field: &'static str,
+        /// The rejected value.
+        value: u64,
+        /// The largest value accepted.
+        max: u64,
+        /// What the bound protects, measured.
+        why: &'static str,
+    },
     /// A value that must be finite is NaN or infinite.
     #[error("non-finite value in `{field}` at index {index}")]
     NonFinite {
@@ -54,6 +66,19 @@ pub(crate) fn check_range(
         Ok(())
     } else {
         Err(CollocError::OutOfRange { field, value, allowed })
+    }
+}
+
+pub(crate) fn check_max(
+    field: &'static str,
+    value: u64,
+    max: u64,
+    why: &'static str,
+) -> Result<(), CollocError> {
+    if value <= max {
+        Ok(())
+    } else {
+        Err(CollocError::TooLarge { field, value, max, why })
     }
 }
 

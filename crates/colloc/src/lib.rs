@@ -110,6 +110,7 @@
 //! an [`ScpStatus`].
 #![allow(clippy::needless_range_loop)]
 
+pub mod bounds;
 pub mod error;
 pub mod gait;
 pub(crate) mod horizon;

@@ -1,6 +1,7 @@
 //! Settings of the transcription, the SCP loop and the MPC, each with `Default` and `validate()`.
 
-use crate::error::{check_range, CollocError};
+use crate::bounds;
+use crate::error::{check_max, check_range, CollocError};
 use crate::gait::GaitSchedule;
 
 /// Cost weights. Every term is integrated over time (trapezoidal knot weights, unit 1/s), so the
@@ -287,11 +288,18 @@ impl ProblemSettings {
     /// Validates every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), CollocError> {
         check_range("knots", self.knots as f64, self.knots >= 2, ">= 2")?;
+        check_max("knots", self.knots as u64, bounds::KNOTS_MAX as u64, bounds::KNOTS_WHY)?;
         check_range(
             "intervals_per_period",
             self.intervals_per_period as f64,
             self.intervals_per_period >= 1,
             ">= 1",
+        )?;
+        check_max(
+            "intervals_per_period",
+            self.intervals_per_period as u64,
+            bounds::INTERVALS_PER_PERIOD_MAX as u64,
+            bounds::INTERVALS_PER_PERIOD_WHY,
         )?;
         check_range("h", self.h(), self.h() > 0.0, "> 0 s")?;
         check_range("mu", self.mu, self.mu > 0.0, "> 0")?;
@@ -401,6 +409,12 @@ impl ScpSettings {
     /// Validates every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), CollocError> {
         check_range("scp.max_iterations", self.max_iterations as f64, self.max_iterations >= 1, ">= 1")?;
+        check_max(
+            "scp.max_iterations",
+            self.max_iterations as u64,
+            bounds::SCP_ITERATIONS_MAX as u64,
+            bounds::SCP_ITERATIONS_WHY,
+        )?;
         check_range("scp.defect_tol", self.defect_tol, self.defect_tol > 0.0, "> 0")?;
         check_range("scp.virtual_tol", self.virtual_tol, self.virtual_tol > 0.0, "> 0")?;
         check_range("scp.opt_tol", self.opt_tol, self.opt_tol > 0.0, "> 0")?;
@@ -420,6 +434,12 @@ impl ScpSettings {
         check_range("scp.shrink", self.shrink, self.shrink > 0.0 && self.shrink < 1.0, "(0, 1)")?;
         check_range("scp.grow", self.grow, self.grow >= 1.0, ">= 1")?;
         check_range("scp.qp_max_iter", self.qp_max_iter as f64, self.qp_max_iter >= 1, ">= 1")?;
+        check_max(
+            "scp.qp_max_iter",
+            self.qp_max_iter.into(),
+            bounds::QP_ITERATIONS_MAX.into(),
+            bounds::QP_ITERATIONS_WHY,
+        )?;
         check_range("scp.qp_tol", self.qp_tol, self.qp_tol > 0.0, "> 0")
     }
 }
@@ -481,6 +501,22 @@ impl MpcSettings {
             self.cold_start_iterations >= 1,
             ">= 1",
         )?;
+        check_max(
+            "cold_start_iterations",
+            self.cold_start_iterations as u64,
+            bounds::SCP_ITERATIONS_MAX as u64,
+            bounds::SCP_ITERATIONS_WHY,
+        )?;
+        if self.problem.formulation == Formulation::Full {
+            // the full transcription prebuilds one QP structure per contact pattern of a period
+            let product = self.problem.knots.saturating_mul(self.problem.intervals_per_period);
+            check_max(
+                "knots × intervals_per_period (full transcription)",
+                product as u64,
+                bounds::FULL_MPC_KNOT_INTERVALS_MAX as u64,
+                bounds::FULL_MPC_KNOT_INTERVALS_WHY,
+            )?;
+        }
         check_range("cold_start_qp_tol", self.cold_start_qp_tol, self.cold_start_qp_tol > 0.0, "> 0")
     }
 }
@@ -524,5 +560,57 @@ mod tests {
         );
         let ps = ProblemSettings { reference: Reference { lean: 1.2, ..rf }, ..Default::default() };
         assert!(ps.validate().unwrap_err().to_string().contains("reference.lean"));
+    }
+
+    /// Every size bound accepts its bound and refuses one more, naming the field and the bound.
+    #[test]
+    fn sizes_are_bounded() {
+        use crate::bounds::*;
+        let too_large = |e: CollocError, f: &str, m: u64| match e {
+            CollocError::TooLarge { field, value, max, .. } => {
+                assert_eq!((field, max), (f, m));
+                assert_eq!(value, m + 1);
+                let msg = e.to_string();
+                assert!(msg.contains(f) && msg.contains(&m.to_string()), "{msg}");
+            }
+            other => panic!("{f}: expected TooLarge, got {other:?}"),
+        };
+        let at = ProblemSettings { knots: KNOTS_MAX, ..Default::default() };
+        at.validate().unwrap();
+        let above = ProblemSettings { knots: KNOTS_MAX + 1, ..Default::default() };
+        too_large(above.validate().unwrap_err(), "knots", KNOTS_MAX as u64);
+        let at = ProblemSettings { intervals_per_period: INTERVALS_PER_PERIOD_MAX, ..Default::default() };
+        at.validate().unwrap();
+        let above =
+            ProblemSettings { intervals_per_period: INTERVALS_PER_PERIOD_MAX + 8, ..Default::default() };
+        let e = above.validate().unwrap_err();
+        assert!(matches!(e, CollocError::TooLarge { field: "intervals_per_period", .. }), "{e:?}");
+        let at = ScpSettings {
+            max_iterations: SCP_ITERATIONS_MAX,
+            qp_max_iter: QP_ITERATIONS_MAX,
+            ..Default::default()
+        };
+        at.validate().unwrap();
+        let above = ScpSettings { max_iterations: SCP_ITERATIONS_MAX + 1, ..Default::default() };
+        too_large(above.validate().unwrap_err(), "scp.max_iterations", SCP_ITERATIONS_MAX as u64);
+        let above = ScpSettings { qp_max_iter: QP_ITERATIONS_MAX + 1, ..Default::default() };
+        too_large(above.validate().unwrap_err(), "scp.qp_max_iter", QP_ITERATIONS_MAX.into());
+        let mpc = MpcSettings { cold_start_iterations: SCP_ITERATIONS_MAX, ..Default::default() };
+        mpc.validate().unwrap();
+        let mpc = MpcSettings { cold_start_iterations: SCP_ITERATIONS_MAX + 1, ..Default::default() };
+        too_large(mpc.validate().unwrap_err(), "cold_start_iterations", SCP_ITERATIONS_MAX as u64);
+        // the full MPC's structures: 33 × 32 is at the bound, 129 × 16 above it; the torso one
+        // (one structure) takes the largest horizon on the finest grid
+        let mut mpc = MpcSettings::default();
+        mpc.problem.formulation = Formulation::Full;
+        (mpc.problem.knots, mpc.problem.intervals_per_period) = (33, 32);
+        assert_eq!(33 * 32, FULL_MPC_KNOT_INTERVALS_MAX);
+        mpc.validate().unwrap();
+        (mpc.problem.knots, mpc.problem.intervals_per_period) = (129, 16);
+        let e = mpc.validate().unwrap_err();
+        assert!(matches!(e, CollocError::TooLarge { value: 2064, .. }), "{e:?}");
+        mpc.problem.formulation = Formulation::torso();
+        (mpc.problem.knots, mpc.problem.intervals_per_period) = (KNOTS_MAX, INTERVALS_PER_PERIOD_MAX);
+        mpc.validate().unwrap();
     }
 }
