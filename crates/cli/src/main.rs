@@ -1,7 +1,10 @@
 //! `wair-cli`: the command line of wair — simulate, sweep, plan, model, report.
 //!
-//! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O), 2 bad input (config,
-//! flags, JSON), reported with the name of the offending field or path.
+//! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O: a full disk, a closed
+//! pipe, an unwritable output path), 2 bad input (config, flags, JSON), reported with the name of
+//! the offending field or path. Output paths follow [`outfile`]'s policy.
+mod args;
+mod config;
 mod model;
 mod plan;
 mod report;
@@ -30,7 +33,7 @@ enum Command {
     #[command(subcommand)]
     Model(model::ModelCommand),
     /// Print or check scenario configuration.
-    Config(simulate::ConfigArgs),
+    Config(config::ConfigArgs),
     /// Draw the paper's figures (PNG and SVG) from logs: GRF vs friction cone, swing paths, joints, thrust, snapshots.
     Report(report::ReportArgs),
 }
@@ -47,7 +50,7 @@ fn main() -> ExitCode {
         Command::Sweep(a) => simulate::sweep(a),
         Command::Plan(a) => plan::run(a),
         Command::Model(cmd) => model::run(cmd),
-        Command::Config(a) => simulate::config(a),
+        Command::Config(a) => config::config(a),
         Command::Report(a) => report::run(a),
     };
     match result {

@@ -5,8 +5,9 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hrom::ground::ground_forces;
 use hrom::kinematics::{foot_position, foot_velocity};
-use hrom::{Dfdu, Dfdx, Input, Model, Params, State, NU, NX};
-use serde::Deserialize;
+use hrom::{layout, Dfdu, Dfdx, Input, Model, Params, State, NU, NX};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 use std::io::Read;
 use std::path::PathBuf;
 
@@ -107,8 +108,99 @@ impl ParamsOverride {
     }
 }
 
-/// Evaluates one request; the JSON answer as a `serde_json::Value`.
-fn eval(text: &str, with_jacobians: bool) -> Result<serde_json::Value, InputError> {
+/// The JSON answer. Every number is checked finite before it is printed.
+#[derive(Serialize, Debug)]
+struct Answer {
+    xdot: Vec<f64>,
+    feet: Vec<[f64; 3]>,
+    feet_vel: Vec<[f64; 3]>,
+    ground_u_g: Vec<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dfdx: Option<Vec<Vec<f64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dfdu: Option<Vec<Vec<f64>>>,
+}
+
+/// HROM at `(x, u)`: derivative, feet, ground forces and (optionally) the Jacobians.
+fn evaluate(model: &Model, params: &Params, x: &State, u: &Input, with_jacobians: bool) -> Answer {
+    let mut xdot = State::zeros();
+    model.f(x, u, &mut xdot);
+    let mut answer = Answer {
+        xdot: xdot.as_slice().to_vec(),
+        feet: (0..4).map(|i| foot_position(params, x, i).into()).collect(),
+        feet_vel: (0..4).map(|i| foot_velocity(params, x, i).into()).collect(),
+        ground_u_g: ground_forces(params, x).iter().flat_map(|f| [f.x, f.y, f.z]).collect(),
+        dfdx: None,
+        dfdu: None,
+    };
+    if with_jacobians {
+        let mut a = Box::new(Dfdx::zeros());
+        let mut b = Box::new(Dfdu::zeros());
+        model.jacobians(x, u, &mut a, &mut b);
+        let rows = |m: &dyn Fn(usize, usize) -> f64, cols: usize| -> Vec<Vec<f64>> {
+            (0..NX).map(|i| (0..cols).map(|j| m(i, j)).collect()).collect()
+        };
+        answer.dfdx = Some(rows(&|i, j| a[(i, j)], NX));
+        answer.dfdu = Some(rows(&|i, j| b[(i, j)], NU));
+    }
+    answer
+}
+
+/// The input entries that make the output non-finite: the fewest, found by putting entries back
+/// to a standing robot at rest (largest departures first) until the output is finite, then
+/// dropping those not needed. `None` if even the standing robot's output is not finite (then the
+/// parameters are to blame).
+fn culprits(model: &Model, params: &Params, x: &State, u: &Input, jac: bool) -> Option<Vec<(String, f64)>> {
+    let rest_x =
+        layout::standing_state(&Vector3::new(0.0, 0.0, params.nominal_leg_length), params.nominal_height());
+    let entries: Vec<(String, f64, f64)> = (0..NX)
+        .map(|i| (format!("x[{i}]"), x[i], rest_x[i]))
+        .chain((0..NU).map(|j| (format!("u[{j}]"), u[j], 0.0)))
+        .collect();
+    let finite_with = |reset: &[bool]| {
+        let (mut x1, mut u1) = (*x, *u);
+        for (k, r) in reset.iter().enumerate() {
+            if *r {
+                if k < NX {
+                    x1[k] = rest_x[k];
+                } else {
+                    u1[k - NX] = 0.0;
+                }
+            }
+        }
+        outfile::json::check(&evaluate(model, params, &x1, &u1, jac)).is_ok()
+    };
+    let mut order: Vec<usize> = (0..entries.len()).collect();
+    order.sort_by(|&a, &b| {
+        let d = |k: usize| (entries[k].1 - entries[k].2).abs();
+        d(b).total_cmp(&d(a))
+    });
+    let mut reset = vec![false; entries.len()];
+    let mut found = false;
+    for &k in &order {
+        reset[k] = true;
+        if finite_with(&reset) {
+            found = true;
+            break;
+        }
+    }
+    if !found {
+        return None;
+    }
+    for &k in order.iter().rev() {
+        if reset[k] {
+            reset[k] = false;
+            if !finite_with(&reset) {
+                reset[k] = true;
+            }
+        }
+    }
+    Some(entries.into_iter().zip(reset).filter(|(_, r)| *r).map(|((name, v, _), _)| (name, v)).collect())
+}
+
+/// Evaluates one request: the answer as JSON text, every number finite, or an error naming the
+/// input that is wrong or that makes an output non-finite.
+fn eval(text: &str, with_jacobians: bool) -> Result<String, InputError> {
     let req: Request =
         serde_json::from_str(text).map_err(|e| InputError(format!("invalid request JSON: {e}")))?;
     if req.x.len() != NX {
@@ -131,28 +223,22 @@ fn eval(text: &str, with_jacobians: bool) -> Result<serde_json::Value, InputErro
         Model::new(params, req.slope_deg.to_radians()).map_err(|e| InputError(format!("model: {e}")))?;
     let x = State::from_column_slice(&req.x);
     let u = Input::from_column_slice(&req.u);
-    let mut xdot = State::zeros();
-    model.f(&x, &u, &mut xdot);
-    let feet: Vec<[f64; 3]> = (0..4).map(|i| foot_position(&params, &x, i).into()).collect();
-    let feet_vel: Vec<[f64; 3]> = (0..4).map(|i| foot_velocity(&params, &x, i).into()).collect();
-    let ground: Vec<f64> = ground_forces(&params, &x).iter().flat_map(|f| [f.x, f.y, f.z]).collect();
-    let mut out = serde_json::json!({
-        "xdot": xdot.as_slice(),
-        "feet": feet,
-        "feet_vel": feet_vel,
-        "ground_u_g": ground,
-    });
-    if with_jacobians {
-        let mut a = Box::new(Dfdx::zeros());
-        let mut b = Box::new(Dfdu::zeros());
-        model.jacobians(&x, &u, &mut a, &mut b);
-        let rows = |m: &dyn Fn(usize, usize) -> f64, cols: usize| -> Vec<Vec<f64>> {
-            (0..NX).map(|i| (0..cols).map(|j| m(i, j)).collect()).collect()
-        };
-        out["dfdx"] = serde_json::json!(rows(&|i, j| a[(i, j)], NX));
-        out["dfdu"] = serde_json::json!(rows(&|i, j| b[(i, j)], NU));
+    let answer = evaluate(&model, &params, &x, &u, with_jacobians);
+    match outfile::json::to_string(&answer) {
+        Ok(text) => Ok(text),
+        Err(outfile::json::Error::NonFinite(n)) => {
+            let cause = match culprits(&model, &params, &x, &u, with_jacobians) {
+                Some(c) => {
+                    let named: Vec<String> = c.iter().take(6).map(|(k, v)| format!("{k} = {v:e}")).collect();
+                    let more = if c.len() > 6 { format!(" and {} more", c.len() - 6) } else { String::new() };
+                    format!("caused by {}{more}", named.join(", "))
+                }
+                None => "caused by the params (a standing robot gives the same)".into(),
+            };
+            Err(InputError(format!("{} is {} for this input: f64 overflows, {cause}", n.field, n.value)))
+        }
+        Err(e) => Err(InputError(format!("encoding the answer: {e}"))),
     }
-    Ok(out)
 }
 
 /// Runs `wair-cli model …`.
@@ -169,7 +255,7 @@ pub fn run(cmd: ModelCommand) -> Result<()> {
                 }
             };
             let out = eval(&text, args.jacobians)?;
-            println!("{out}");
+            outfile::stdout(&(out + "\n"))?;
             Ok(())
         }
     }
@@ -195,7 +281,7 @@ mod tests {
 
     #[test]
     fn evaluates_a_standing_state() {
-        let out = eval(&request(NX, ""), true).unwrap();
+        let out: serde_json::Value = serde_json::from_str(&eval(&request(NX, ""), true).unwrap()).unwrap();
         let xdot = out["xdot"].as_array().unwrap();
         assert_eq!(xdot.len(), NX);
         // No forces: the COM accelerates with gravity in S, g_S(45°) = 9.81 (−sin, 0, −cos).
@@ -221,5 +307,30 @@ mod tests {
         assert!(e.contains("slope_deg"), "{e}");
         let e = eval(&request(NX, "").replacen("[0.0,", "[NaN,", 1), false).unwrap_err().0;
         assert!(e.contains("invalid request JSON"), "{e}");
+    }
+
+    /// An output that overflows is an error naming the output and the input entries behind it,
+    /// never `null` in the answer.
+    #[test]
+    fn non_finite_outputs_name_the_input() {
+        // the issue's request: every state entry 1e308
+        let x = vec![1e308; NX];
+        let text = format!(r#"{{"slope_deg": 45, "x": {x:?}, "u": {:?}}}"#, vec![0.0; NU]);
+        let e = eval(&text, false).expect_err("an error").0;
+        assert!(e.contains("is NaN") || e.contains("is inf"), "{e}");
+        assert!(e.contains("caused by x["), "{e}");
+        // one huge leg length (the foot deep in the ground overflows the ground model): named alone
+        let mut req: serde_json::Value = serde_json::from_str(&request(NX, "")).unwrap();
+        req["x"][5] = serde_json::json!(1e306);
+        let e = eval(&req.to_string(), true).expect_err("an error").0;
+        assert!(e.contains("caused by x[5] = 1e306") && !e.contains("more"), "{e}");
+        // a huge joint rate is linear in f_ROM: finite, answered
+        let mut req: serde_json::Value = serde_json::from_str(&request(NX, "")).unwrap();
+        req["x"][13] = serde_json::json!(1e200);
+        eval(&req.to_string(), false).unwrap();
+        // a huge but harmless input still evaluates
+        let mut req: serde_json::Value = serde_json::from_str(&request(NX, "")).unwrap();
+        req["u"][26] = serde_json::json!(1e6);
+        eval(&req.to_string(), true).unwrap();
     }
 }

@@ -1,4 +1,5 @@
 //! `wair-cli plan`: one open-loop trajectory optimisation from standing still.
+use crate::args::{self, FormulationArg};
 use crate::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -11,29 +12,30 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 pub struct PlanArgs {
     /// Slope angle θ (deg), 0–180.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
     slope: f64,
-    /// Knot intervals per gait cycle.
-    #[arg(long, default_value_t = 16)]
+    /// Knot intervals per gait cycle, 1 to 64.
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true, value_parser = args::intervals)]
     knots: usize,
-    /// Gait cycles in the horizon.
-    #[arg(long, default_value_t = 1)]
+    /// Gait cycles in the horizon (knots × cycles + 1 ≤ 129).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = args::cycles)]
     cycles: usize,
     /// Plan without thrust (T_max = 0).
     #[arg(long)]
     no_thrust: bool,
     /// Planning friction coefficient μ_plan.
-    #[arg(long, default_value_t = 0.7)]
+    #[arg(long, default_value_t = 0.7, allow_negative_numbers = true)]
     mu: f64,
     /// Stance lean λ ∈ [0, 1]: footholds `λ h tan θ` down the slope (`colloc::Reference::lean`);
     /// the plan starts standing in that stance.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     lean: f64,
     /// Transcription: `full` (the paper's, HROM with legs) or `torso` (legs condensed out by
     /// inverse kinematics; the MPC's default).
-    #[arg(long, default_value = "full", value_parser = clap::builder::PossibleValuesParser::new(Formulation::NAMES))]
-    formulation: String,
-    /// Write the plan (knot times, states, inputs, contact schedule) as JSON to this file.
+    #[arg(long, value_enum, default_value = "full")]
+    formulation: FormulationArg,
+    /// Write the plan (knot times, states, inputs, contact schedule) as JSON to this file (`-`:
+    /// stdout, the summary then goes to stderr).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print one JSON line instead of a table.
@@ -46,17 +48,25 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if !a.slope.is_finite() || !(0.0..=180.0).contains(&a.slope) {
         return Err(InputError(format!("--slope {} is outside [0, 180] deg", a.slope)).into());
     }
-    if a.knots < 1 || a.cycles < 1 {
-        return Err(InputError("--knots and --cycles must be at least 1".into()).into());
+    // both are bounded by their parsers; their product is the horizon's knot count
+    let knots = a.knots * a.cycles + 1;
+    if knots > wair::bounds::KNOTS_MAX {
+        let (max, why) = (wair::bounds::KNOTS_MAX, colloc::bounds::KNOTS_WHY);
+        let msg =
+            format!("--knots {} × --cycles {} + 1 = {knots} knots is above {max} ({why})", a.knots, a.cycles);
+        return Err(InputError(msg).into());
+    }
+    if let Some(path) = &a.out {
+        // before the solve: an unwritable path fails now, not after it
+        outfile::check(path)?;
     }
     let params = Params::husky();
     let model = Model::new(params, a.slope.to_radians()).map_err(|e| InputError(format!("model: {e}")))?;
     let mut ps = ProblemSettings {
-        knots: a.knots * a.cycles + 1,
+        knots,
         intervals_per_period: a.knots,
         mu: a.mu,
-        formulation: Formulation::from_name(&a.formulation)
-            .ok_or_else(|| InputError(format!("--formulation {}", a.formulation)))?,
+        formulation: a.formulation.0,
         ..Default::default()
     };
     if a.no_thrust {
@@ -87,8 +97,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
             "stance": plan.stance,
             "status": r.status.as_str(),
         });
-        std::fs::write(path, serde_json::to_string(&json)? + "\n")
-            .with_context(|| format!("writing --out {}", path.display()))?;
+        let text = outfile::json::to_string(&json).with_context(|| format!("--out {}", path.display()))?;
+        outfile::write(path, (text + "\n").as_bytes())?;
     }
     let line = serde_json::json!({
         "status": r.status.as_str(),
@@ -101,34 +111,43 @@ pub fn run(a: PlanArgs) -> Result<()> {
         "peak_thrust_n": r.peak_thrust_n,
         "solve_ms": r.solve_time_s * 1e3,
     });
-    if a.json {
-        println!("{line}");
+    let text = if a.json {
+        // a non-finite report number (a failed solve) is named, not printed as null
+        outfile::json::to_string(&line).context("the plan's report")? + "\n"
     } else {
-        println!(
-            "open-loop plan, {}° slope, {} knots ({} cycle(s)), thrust {}",
-            a.slope,
-            plan.knots(),
-            a.cycles,
-            if a.no_thrust { "off" } else { "on" }
-        );
-        println!("  status              {}", r.status.as_str());
-        println!("  SCP iterations      {}", r.scp_iterations);
         let (vector, full) = match ps.formulation {
             Formulation::Full => (33, 42),
             Formulation::Torso { .. } => (9, 18),
         };
-        println!(
-            "  max defect          {:.2e} ({vector} vector entries + rotation on the tangent of SO(3))",
-            r.max_defect
-        );
-        println!(
-            "  max defect, {full} ent. {:.2e} (the paper's vec(R) form, incl. drift normal to SO(3))",
-            r.max_defect_full
-        );
-        println!("  max virtual control {:.2e}", r.max_virtual_control);
-        println!("  max cone use        {:.4}", r.max_cone_use);
-        println!("  thrust mean / peak  {:.2} / {:.2} N", r.mean_thrust_n, r.peak_thrust_n);
-        println!("  solve time          {:.1} ms", r.solve_time_s * 1e3);
+        [
+            format!(
+                "open-loop plan, {}° slope, {} knots ({} cycle(s)), thrust {}",
+                a.slope,
+                plan.knots(),
+                a.cycles,
+                if a.no_thrust { "off" } else { "on" }
+            ),
+            format!("  status              {}", r.status.as_str()),
+            format!("  SCP iterations      {}", r.scp_iterations),
+            format!(
+                "  max defect          {:.2e} ({vector} vector entries + rotation on the tangent of SO(3))",
+                r.max_defect
+            ),
+            format!(
+                "  max defect, {full} ent. {:.2e} (the paper's vec(R) form, incl. drift normal to SO(3))",
+                r.max_defect_full
+            ),
+            format!("  max virtual control {:.2e}", r.max_virtual_control),
+            format!("  max cone use        {:.4}", r.max_cone_use),
+            format!("  thrust mean / peak  {:.2} / {:.2} N", r.mean_thrust_n, r.peak_thrust_n),
+            format!("  solve time          {:.1} ms\n", r.solve_time_s * 1e3),
+        ]
+        .join("\n")
+    };
+    if a.out.as_deref().is_some_and(outfile::is_stdout) {
+        eprint!("{text}");
+    } else {
+        outfile::stdout(&text)?;
     }
     Ok(())
 }

@@ -10,8 +10,9 @@
 //! `snapshots` (Fig. 4, the steepest slope). A figure whose topic no log has is skipped with a
 //! message on stderr; the others are made. A missing or foreign file is an [`InputError`] naming it.
 //!
-//! Text is drawn with plotters' `ttf` backend, which asks fontconfig for a sans-serif font
-//! (Debian: package `fonts-dejavu-core`).
+//! Text is drawn with plotters' pure-Rust `ab_glyph` backend in DejaVu Sans, compiled in from
+//! `crates/cli/fonts` (its licence there): no system font library or font package is needed.
+//! Figures are rendered in memory and written under the output path policy of [`outfile`].
 
 mod contact;
 mod snapshot;
@@ -19,7 +20,8 @@ mod timeseries;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
+use image::ImageEncoder;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -39,9 +41,24 @@ pub struct ReportArgs {
     /// Plot only the last this many seconds of each run in the time plots (s). Default: all.
     #[arg(long)]
     pub window: Option<f64>,
-    /// Number of instants in the snapshot strip. Default 5.
-    #[arg(long, default_value_t = 5)]
+    /// Number of instants in the snapshot strip, 1 to 12. Default 5.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::args::snapshots)]
     pub snapshots: usize,
+}
+
+/// Most instants in the snapshot strip (`--snapshots`): the strip is 300 px wide per instant.
+pub const SNAPSHOTS_MAX: usize = 12;
+
+/// DejaVu Sans 2.37 (`crates/cli/fonts`, Bitstream Vera / Arev licences): the figures' only font.
+static FONT_DATA: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+
+/// Registers the shipped font for every family plotters may ask for.
+fn register_fonts() -> anyhow::Result<()> {
+    for family in [FONT, "serif", "monospace"] {
+        plotters::style::register_font(family, FontStyle::Normal, FONT_DATA)
+            .map_err(|_| anyhow!("the shipped font crates/cli/fonts/DejaVuSans.ttf does not load"))?;
+    }
+    Ok(())
 }
 
 /// One log with what the figures need to label it.
@@ -260,22 +277,32 @@ pub(crate) fn fmt_num(v: f64) -> String {
     }
 }
 
-/// Draws `fig` as `<out>/<name>.png` and `.svg`; returns both paths.
+/// Draws `fig` as `<out>/<name>.png` and `.svg` (rendered in memory, each written whole under
+/// the output path policy); returns both paths.
 fn save<F: Figure>(fig: &F, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let png = out.join(format!("{}.png", fig.name()));
     let svg = out.join(format!("{}.svg", fig.name()));
+    let (w, h) = fig.size();
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
-        let root = BitMapBackend::new(&png, fig.size()).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{}: {e}", png.display()))?;
         fig.draw(&root).map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
-        root.present().map_err(|e| anyhow!("writing {}: {e}", png.display()))?;
+        root.present().map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
     }
+    let mut encoded = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut encoded)
+        .write_image(&rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| anyhow!("encoding {}: {e}", png.display()))?;
+    outfile::write(&png, &encoded)?;
+    let mut text = String::new();
     {
-        let root = SVGBackend::new(&svg, fig.size()).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{}: {e}", svg.display()))?;
         fig.draw(&root).map_err(|e| anyhow!("drawing {}: {e}", svg.display()))?;
-        root.present().map_err(|e| anyhow!("writing {}: {e}", svg.display()))?;
+        root.present().map_err(|e| anyhow!("drawing {}: {e}", svg.display()))?;
     }
+    outfile::write(&svg, text.as_bytes())?;
     Ok(vec![png, svg])
 }
 
@@ -306,7 +333,8 @@ pub(crate) fn generate(args: &ReportArgs) -> anyhow::Result<Outcome> {
     let files = collect_inputs(&args.from)?;
     let mut runs = files.iter().map(|f| load(f)).collect::<anyhow::Result<Vec<_>>>()?;
     runs.sort_by(|a, b| a.slope_deg.total_cmp(&b.slope_deg));
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    crate::args::output_dir("--out", &args.out)?;
+    register_fonts()?;
     let out = &args.out;
     let window = args.window.filter(|w| w.is_finite() && *w > 0.0);
     let mut o = Outcome::default();
@@ -322,9 +350,8 @@ pub(crate) fn generate(args: &ReportArgs) -> anyhow::Result<Outcome> {
 /// `wair-cli report`.
 pub fn run(args: ReportArgs) -> anyhow::Result<()> {
     let o = generate(&args)?;
-    for f in &o.written {
-        println!("{}", f.display());
-    }
+    let list: String = o.written.iter().map(|f| format!("{}\n", f.display())).collect();
+    outfile::stdout(&list)?;
     eprintln!("report: {} files written, {} figures skipped", o.written.len(), o.skipped.len());
     Ok(())
 }

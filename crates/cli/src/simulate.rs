@@ -1,13 +1,19 @@
-//! `wair-cli simulate`, `sweep` and `config`: closed-loop runs.
+//! `wair-cli simulate` and `sweep`: closed-loop runs.
+//!
+//! Output paths follow the policy of [`outfile`] (regular files replaced atomically, links
+//! followed, `-`, FIFOs and devices written directly). With the log or the summary on stdout the
+//! results table goes to stderr.
+use crate::args::{self, GaitArg};
+use crate::config::run_error;
 use crate::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use wair::{GaitKind, RunHooks, Scenario, Summary};
+use wair::{bounds, RunHooks, Scenario, Summary};
 
 /// Flags shared by `simulate` and `sweep`; each overrides the config file.
 #[derive(Args, Debug, Clone, Default)]
@@ -17,34 +23,34 @@ pub struct ScenarioFlags {
     config: Option<PathBuf>,
     /// Gait: trot, walking_trot (duty 0.625, walks without thrust) or crawl.
     #[arg(long)]
-    gait: Option<String>,
+    gait: Option<GaitArg>,
     /// Distance to climb along the slope (m).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     distance: Option<f64>,
-    /// Time cap (s).
-    #[arg(long)]
+    /// Time cap (s), at most 600.
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Commanded speed up the slope (m/s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Plant friction coefficient μ.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mu: Option<f64>,
     /// Planning friction coefficient μ_plan.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mu_plan: Option<f64>,
     /// Stance lean λ ∈ [0, 1] (default 1): footholds `λ h tan θ` down the slope, under the COM's
     /// gravity line; 0 is the paper's stance (feet under the hips)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     lean: Option<f64>,
     /// Thrusters off.
     #[arg(long)]
     no_thrust: bool,
-    /// Seed.
-    #[arg(long)]
+    /// Seed, 0 to 2^63 - 1.
+    #[arg(long, allow_negative_numbers = true, value_parser = args::seed)]
     seed: Option<u64>,
     /// MPC rate (Hz).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mpc_rate: Option<f64>,
     /// No computational delay (plans act in the tick they are computed).
     #[arg(long)]
@@ -57,15 +63,11 @@ pub struct ScenarioFlags {
 impl ScenarioFlags {
     fn scenario(&self) -> Result<Scenario> {
         let mut s = match &self.config {
-            Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .map_err(|e| InputError(format!("--config {}: {e}", p.display())))?;
-                Scenario::from_toml(&text).map_err(|e| InputError(format!("{}: {e}", p.display())))?
-            }
+            Some(p) => crate::config::load(p)?,
             None => Scenario::default(),
         };
-        if let Some(g) = &self.gait {
-            s.gait = GaitKind::from_name(g).map_err(|e| InputError(format!("--gait {e}")))?;
+        if let Some(g) = self.gait {
+            s.gait = g.0;
         }
         let set = |dst: &mut f64, v: Option<f64>| {
             if let Some(v) = v {
@@ -99,14 +101,14 @@ impl ScenarioFlags {
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// Slope angle θ (deg).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     slope: Option<f64>,
     #[command(flatten)]
     flags: ScenarioFlags,
-    /// MCAP log path (default `wair-<slope>deg.mcap`).
+    /// MCAP log path (default `wair-<slope>deg.mcap`); `-` streams it to stdout.
     #[arg(long)]
     log: Option<PathBuf>,
-    /// Summary JSON path (default `wair-<slope>deg.summary.json`).
+    /// Summary JSON path (default `wair-<slope>deg.summary.json`); `-` prints it on stdout.
     #[arg(long)]
     summary: Option<PathBuf>,
     /// No progress bar.
@@ -120,7 +122,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "127.0.0.1:8765", requires = "live")]
     live_addr: String,
     /// Live pacing: sim seconds per wall second (1 = real time, 0 = as fast as it runs).
-    #[arg(long, default_value_t = 1.0, requires = "live")]
+    #[arg(long, default_value_t = 1.0, requires = "live", allow_negative_numbers = true)]
     live_rate: f64,
 }
 
@@ -130,16 +132,6 @@ fn interrupt_flag() -> Arc<AtomicBool> {
     // A second Ctrl-C while the log is being finished is ignored; the run stops at the next step.
     let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
     flag
-}
-
-fn config_error(e: wair::RunError) -> anyhow::Error {
-    match e {
-        wair::RunError::Config(_)
-        | wair::RunError::Plant(_)
-        | wair::RunError::Mpc(_)
-        | wair::RunError::Model(_) => InputError(e.to_string()).into(),
-        other => other.into(),
-    }
 }
 
 /// Runs `wair-cli simulate`.
@@ -154,7 +146,18 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     if a.summary.is_some() {
         s.output.summary = a.summary.clone();
     }
-    s.validate().map_err(config_error)?;
+    s.validate().map_err(run_error)?;
+    // the log or the summary on stdout: the table goes to stderr
+    let on_stdout: Vec<&str> = [("--log", s.mcap_path()), ("--summary", Some(s.summary_path()))]
+        .into_iter()
+        .filter(|(_, p)| p.as_deref().is_some_and(outfile::is_stdout))
+        .map(|(flag, _)| flag)
+        .collect();
+    if on_stdout.len() > 1 {
+        let msg = format!("{} both write to stdout; send one of them to a file", on_stdout.join(" and "));
+        return Err(InputError(msg).into());
+    }
+    let table_out: fn(&str) -> Result<()> = if on_stdout.is_empty() { print } else { eprint };
     let live = if a.live { Some(start_live(&a, &s)?) } else { None };
     let flag = interrupt_flag();
     let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new((s.duration_s * 10.0) as u64) };
@@ -167,16 +170,16 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         bar.set_message(format!("{t:.1} s, climbed {climbed:.2} m"));
     };
     let hooks = RunHooks { progress: Some(&progress), interrupt: Some(&flag), live: live.as_ref() };
-    let out = wair::run(&s, &hooks).map_err(config_error);
+    let out = wair::run(&s, &hooks).map_err(run_error);
     bar.finish_and_clear();
     if let Some(l) = &live {
         l.stop();
     }
     let out = out?;
-    println!(
-        "WAIR closed loop — {}° slope, {}, thrust {}{}",
+    let mut text = format!(
+        "WAIR closed loop — {}° slope, {}, thrust {}{}\n",
         s.slope_deg,
-        s.gait.name(),
+        s.gait.as_str(),
         if s.thrust { "on" } else { "off" },
         if s.lean > 0.0 {
             format!(", lean {} at COM height {} m", s.lean, s.mpc.problem.reference.height)
@@ -184,14 +187,33 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             String::new()
         }
     );
-    print!("{}", out.summary.table());
+    text.push_str(&out.summary.table());
     if let Some(p) = &out.log {
-        println!("  log                    {}", p.display());
+        text.push_str(&format!("  log                    {}\n", shown(p)));
     }
-    println!("  summary                {}", s.summary_path().display());
+    text.push_str(&format!("  summary                {}\n", shown(&s.summary_path())));
+    table_out(&text)?;
     if out.summary.end == "interrupted" {
         return Err(anyhow::anyhow!("interrupted"));
     }
+    Ok(())
+}
+
+/// A path for the table: `-` as `stdout`.
+fn shown(p: &Path) -> String {
+    if outfile::is_stdout(p) {
+        "stdout".into()
+    } else {
+        p.display().to_string()
+    }
+}
+
+fn print(text: &str) -> Result<()> {
+    Ok(outfile::stdout(text)?)
+}
+
+fn eprint(text: &str) -> Result<()> {
+    eprint!("{text}");
     Ok(())
 }
 
@@ -217,11 +239,12 @@ fn start_live(a: &SimulateArgs, s: &Scenario) -> Result<wairlog::LiveServer> {
 /// Arguments of `wair-cli sweep`.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// Slope angles (deg), comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0])]
+    /// Slope angles (deg), comma-separated, distinct, at most 181.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true,
+          default_values_t = vec![0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0])]
     slopes: Vec<f64>,
-    /// Parallel jobs (default: number of cores).
-    #[arg(long)]
+    /// Parallel jobs, 1 to 64 (default: number of cores).
+    #[arg(long, allow_negative_numbers = true, value_parser = args::jobs)]
     jobs: Option<usize>,
     /// Run only shard i of n (`i/n`, 0-based): slope j belongs to shard j mod n.
     #[arg(long)]
@@ -250,7 +273,20 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
     };
-    std::fs::create_dir_all(&a.out).map_err(|e| InputError(format!("--out {}: {e}", a.out.display())))?;
+    if a.slopes.len() > bounds::SWEEP_SLOPES_MAX {
+        let (n, max, why) = (a.slopes.len(), bounds::SWEEP_SLOPES_MAX, bounds::SWEEP_SLOPES_WHY);
+        return Err(InputError(format!("--slopes: {n} slopes is above {max} ({why})")).into());
+    }
+    for (i, x) in a.slopes.iter().enumerate() {
+        // each run writes wair-<slope>deg.*: a repeated slope would write the same files
+        if a.slopes[..i].iter().any(|y| y == x) {
+            return Err(InputError(format!(
+                "--slopes: {x} is listed twice (its runs would share their files)"
+            ))
+            .into());
+        }
+    }
+    crate::args::output_dir("--out", &a.out)?;
     let scenarios: Vec<Scenario> = a
         .slopes
         .iter()
@@ -266,7 +302,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         })
         .collect();
     for s in &scenarios {
-        s.validate().map_err(config_error)?;
+        s.validate().map_err(run_error)?;
     }
     let flag = interrupt_flag();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -298,14 +334,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         }
     }
     let table = sweep_table(&ok);
-    print!("{table}");
     let suffix = if shards > 1 { format!("-shard{shard}of{shards}") } else { String::new() };
     let csv_path = a.out.join(format!("sweep{suffix}.csv"));
-    std::fs::write(&csv_path, sweep_csv(&ok)).with_context(|| format!("writing {}", csv_path.display()))?;
+    outfile::write(&csv_path, sweep_csv(&ok).as_bytes())?;
     let json_path = a.out.join(format!("sweep{suffix}.json"));
-    std::fs::write(&json_path, serde_json::to_string_pretty(&ok)? + "\n")
-        .with_context(|| format!("writing {}", json_path.display()))?;
-    println!("table: {} and {}", csv_path.display(), json_path.display());
+    let json = outfile::json::to_string_pretty(&ok).with_context(|| format!("{}", json_path.display()))?;
+    outfile::write(&json_path, (json + "\n").as_bytes())?;
+    print(&format!("{table}table: {} and {}\n", csv_path.display(), json_path.display()))?;
     if failures > 0 {
         anyhow::bail!("{failures} run(s) failed");
     }
@@ -371,36 +406,4 @@ fn sweep_csv(rows: &[Summary]) -> String {
         s.push_str(&(cells.join(",") + "\n"));
     }
     s
-}
-
-/// Arguments of `wair-cli config`.
-#[derive(Args, Debug)]
-pub struct ConfigArgs {
-    /// Print the full default scenario as TOML.
-    #[arg(long)]
-    print_default: bool,
-    /// Check a scenario file and print it with every default filled in.
-    #[arg(long)]
-    check: Option<PathBuf>,
-}
-
-/// Runs `wair-cli config`.
-pub fn config(a: ConfigArgs) -> Result<()> {
-    if let Some(p) = &a.check {
-        let flags = ScenarioFlags { config: Some(p.clone()), ..Default::default() };
-        let s = flags.scenario()?;
-        s.validate().map_err(config_error)?;
-        print!("{}", toml::to_string_pretty(&s)?);
-        return Ok(());
-    }
-    if a.print_default {
-        println!("# wair scenario: every field is optional; this is the full default (the 45° WAIR climb).");
-        println!(
-            "# Shared quantities (slope, friction, thrust, gait, speed, robot, seed) are set at the top"
-        );
-        println!("# level only; the same fields inside [plant] and [mpc] must stay at these defaults.");
-        print!("{}", Scenario::default_toml());
-        return Ok(());
-    }
-    Err(InputError("wair-cli config: use --print-default or --check FILE".into()).into())
 }

@@ -32,6 +32,9 @@ fn frac(a: f64) -> f64 {
     a - a.floor()
 }
 
+/// Highest swing apex accepted (m): more than a leg's reach (0.38 m).
+pub const SWING_APEX_MAX: f64 = 0.5;
+
 impl GaitSchedule {
     /// Trot: period 0.5 s, duty 0.5, diagonal pairs {FR, HL}, {FL, HR} (DESIGN §3).
     pub fn trot() -> Self {
@@ -61,7 +64,12 @@ impl GaitSchedule {
     /// `intervals_per_period` intervals per period (so that knots fall on contact switches).
     pub fn validate(&self, intervals_per_period: usize) -> Result<(), CollocError> {
         check_range("gait.period", self.period, self.period > 0.0, "> 0 s")?;
-        check_range("gait.swing_apex", self.swing_apex, self.swing_apex >= 0.0, ">= 0 m")?;
+        check_range(
+            "gait.swing_apex",
+            self.swing_apex,
+            (0.0..=SWING_APEX_MAX).contains(&self.swing_apex),
+            "[0, 0.5] m (beyond a leg's reach)",
+        )?;
         const DUTY: [&str; 4] = ["gait.duty[0]", "gait.duty[1]", "gait.duty[2]", "gait.duty[3]"];
         const OFF: [&str; 4] =
             ["gait.phase_offset[0]", "gait.phase_offset[1]", "gait.phase_offset[2]", "gait.phase_offset[3]"];

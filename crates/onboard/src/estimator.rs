@@ -72,6 +72,12 @@ impl Default for EstimatorSettings {
 }
 
 impl EstimatorSettings {
+    /// Time at rest before [`Estimate::ready`] can hold: the calibration, then the fade of the
+    /// plane's level prior ([`PlaneSettings::prior_fade_s`]) (s); 0.48 s with the defaults.
+    pub fn settle_s(&self) -> f64 {
+        self.calibration_s + self.plane.prior_fade_s()
+    }
+
     /// Checks every entry; the error names the field.
     pub fn validate(&self) -> Result<(), OnboardError> {
         self.attitude.validate()?;

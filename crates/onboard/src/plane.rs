@@ -37,6 +37,22 @@ pub struct PlaneSettings {
     pub heading_blend_deg: f64,
 }
 
+/// Weight of the level prior below which it has faded and the footholds carry the fit (m²;
+/// [`GroundPlane::settled`]).
+pub const PRIOR_FADED: f64 = 1e-7;
+
+impl PlaneSettings {
+    /// Time for the level prior to fade from `prior_weight` to [`PRIOR_FADED`] (s): 0.28 s with
+    /// the defaults (14 `prior_s`).
+    pub fn prior_fade_s(&self) -> f64 {
+        if self.prior_weight <= PRIOR_FADED {
+            0.0
+        } else {
+            self.prior_s * libm::log(self.prior_weight / PRIOR_FADED)
+        }
+    }
+}
+
 impl Default for PlaneSettings {
     fn default() -> Self {
         Self { memory_s: 1.0, prior_weight: 0.1, prior_s: 0.02, heading_blend_deg: 3.0 }
@@ -100,7 +116,7 @@ impl GroundPlane {
     /// the not-yet-tilted plane and the two converge together at the plane's memory (measured:
     /// settled at 1e-4 m², θ̂ was still 0.03° off and took seconds to reach 1e-4°).
     pub fn settled(&self) -> bool {
-        self.prior < 1e-7 && self.w > 0.0
+        self.prior < PRIOR_FADED && self.w > 0.0
     }
 
     /// Signed distance of `p` (O frame, m) above the plane (m).

@@ -140,7 +140,8 @@ pub struct PlantConfig {
     /// Natural frequency of the compliant foot–slope contact (Rapier's soft contact constraint
     /// against fixed bodies) (Hz). Higher is stiffer: steady penetration ∝ 1/f². Default 200.
     pub contact_frequency: f64,
-    /// Damping ratio of the foot–slope contact (–). Default 10 (Rapier's default: overdamped).
+    /// Damping ratio of the foot–slope contact (–), 0 or [1e-6, 1e3]. Default 10 (Rapier's
+    /// default: overdamped).
     pub contact_damping_ratio: f64,
     /// Joint torque limit, every joint (N·m). Default 10.
     pub torque_max: f64,
@@ -221,7 +222,15 @@ impl PlantConfig {
         check_range("dt", self.dt, 1e-5, 1e-2, "[1e-5, 1e-2] s")?;
         check_range("solver_iterations", self.solver_iterations as f64, 1.0, 100.0, "[1, 100]")?;
         check_range("contact_frequency", self.contact_frequency, 1.0, 1e4, "[1, 1e4] Hz")?;
-        check_range("contact_damping_ratio", self.contact_damping_ratio, 0.0, 1e3, "[0, 1e3]")?;
+        // 0 is undamped; a tiny positive ratio overflows Rapier's compliance (4 ζ² underflows)
+        let zeta = self.contact_damping_ratio;
+        check_range(
+            "contact_damping_ratio",
+            zeta,
+            if zeta == 0.0 { 0.0 } else { 1e-6 },
+            1e3,
+            "0 or [1e-6, 1e3]",
+        )?;
         check_range("torque_max", self.torque_max, 1e-3, 1e3, "[1e-3, 1e3] N·m")?;
         check_range("thrust_max", self.thrust_max, 0.0, 1e4, "[0, 1e4] N")?;
         check_range("foot_radius", self.foot_radius, 1e-4, 0.1, "[1e-4, 0.1] m")?;
@@ -276,5 +285,10 @@ mod tests {
         let mut c = PlantConfig::default();
         c.noise.force = -1.0;
         assert!(matches!(c.validate(), Err(SimError::Config { field: "noise.force", .. })));
+        // undamped is fine, a denormal damping ratio (non-finite Rapier compliance) is not
+        let c = PlantConfig { contact_damping_ratio: 0.0, ..Default::default() };
+        c.validate().unwrap();
+        let c = PlantConfig { contact_damping_ratio: 5e-324, ..Default::default() };
+        assert!(matches!(c.validate(), Err(SimError::Config { field: "contact_damping_ratio", .. })));
     }
 }

@@ -60,7 +60,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
     scenario.validate()?;
     let summary_path = scenario.summary_path();
     // Fail early on an unwritable summary path, before any simulation time is spent.
-    check_writable(&summary_path)?;
+    outfile::check(&summary_path)?;
     let writer = match scenario.mcap_path() {
         // Live view: the writer logs into the server's context and paces itself.
         Some(p) => Some(LogWriter::create_with(
@@ -96,24 +96,21 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
     Ok(RunOutput { summary, log })
 }
 
-fn check_writable(path: &std::path::Path) -> Result<(), RunError> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    if !dir.is_dir() {
-        return Err(RunError::Summary {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "directory does not exist"),
-        });
-    }
-    Ok(())
-}
-
-/// Writes the summary atomically (temporary file + rename).
+/// Writes the summary as JSON under the path policy of [`outfile`] (a regular file atomically,
+/// through `<path>.partial` and a rename; `-`, a FIFO or a device directly).
+///
+/// # Errors
+/// [`RunError::NonFinite`] naming a summary field that is NaN or infinite (nothing is written);
+/// [`RunError::Summary`] naming the path if it cannot be written.
 pub fn write_summary(path: &std::path::Path, s: &Summary) -> Result<(), RunError> {
-    let err = |source| RunError::Summary { path: path.to_path_buf(), source };
-    let tmp = path.with_extension("json.partial");
-    let text = serde_json::to_string_pretty(s).map_err(|e| err(std::io::Error::other(e)))?;
-    std::fs::write(&tmp, text + "\n").map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+    let text = outfile::json::to_string_pretty(s).map_err(|e| match e {
+        outfile::json::Error::NonFinite(n) => RunError::NonFinite(n),
+        outfile::json::Error::Encode(e) => {
+            RunError::Summary(outfile::Error::io(path, outfile::Op::Write, std::io::Error::other(e)))
+        }
+    })?;
+    outfile::write(path, (text + "\n").as_bytes())?;
+    Ok(())
 }
 
 /// The plan the legs follow: the MPC's latest plan activated into the onboard's fixed buffers,

@@ -16,60 +16,17 @@
 //! println!("climbed {:.2} m", out.summary.climbed_m);
 //! # Ok::<(), wair::RunError>(())
 //! ```
+pub mod bounds;
 pub mod closed_loop;
 mod controller;
 pub mod delayed_mpc;
+pub mod error;
 pub mod recorder;
 pub mod scenario;
+mod scenario_file;
 pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};
+pub use error::{Range, RunError, SectionError, TomlError};
 pub use scenario::{Estimator, GaitKind, OutputConfig, Scenario};
 pub use summary::Summary;
-
-/// What can stop a run before it starts or abort it: bad configuration, solver setup, plant
-/// errors, log I/O. A fall or a failed QP is an outcome recorded in the [`Summary`], not an error.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// A scenario value out of range or inconsistent.
-    #[error("config: {0}")]
-    Config(String),
-    /// The plant rejected its configuration or a command.
-    #[error("plant: {0}")]
-    Plant(#[from] sim::SimError),
-    /// The planner rejected its configuration or the state estimate.
-    #[error("mpc: {0}")]
-    Mpc(#[from] colloc::CollocError),
-    /// The model rejected its parameters.
-    #[error("model: {0}")]
-    Model(#[from] hrom::HromError),
-    /// The onboard controller rejected its configuration.
-    #[error("onboard: {0}")]
-    Onboard(#[from] onboard::OnboardError),
-    /// The start-up did not give the controller what it needs to walk.
-    #[error("start-up: {reason}")]
-    StartUp {
-        /// What went wrong.
-        reason: &'static str,
-    },
-    /// The MPC worker thread stopped or was misused (a bug).
-    #[error("MPC worker: {what}")]
-    MpcWorker {
-        /// What happened.
-        what: &'static str,
-    },
-    /// A bug: state went missing.
-    #[error("internal error: {0}")]
-    Internal(String),
-    /// Writing the log failed.
-    #[error("log: {0}")]
-    Log(#[from] wairlog::Error),
-    /// Writing the summary failed.
-    #[error("summary {path}: {source}")]
-    Summary {
-        /// The summary path.
-        path: std::path::PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-}

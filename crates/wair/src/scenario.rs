@@ -6,7 +6,8 @@
 //! sections `[plant]`, `[mpc]` and `[leg_control]` hold the advanced settings of each crate; a
 //! shared quantity set there to anything but its default is rejected rather than silently
 //! overridden.
-use crate::RunError;
+use crate::bounds;
+use crate::error::{Range, RunError, SectionError};
 use colloc::{GaitSchedule, MpcSettings};
 use onboard::{EstimatorSettings, LegControllerConfig};
 use serde::{Deserialize, Serialize};
@@ -41,18 +42,9 @@ impl GaitKind {
     /// Every gait, in the order the CLI lists them.
     pub const ALL: [GaitKind; 3] = [GaitKind::Trot, GaitKind::WalkingTrot, GaitKind::Crawl];
 
-    /// The gait called `name` as in the config ([`Self::name`]; `-` accepted for `_`), or an
-    /// error listing the names.
-    pub fn from_name(name: &str) -> Result<Self, String> {
-        let key = name.replace('-', "_");
-        Self::ALL.into_iter().find(|g| g.name() == key).ok_or_else(|| {
-            let names: Vec<&str> = Self::ALL.iter().map(|g| g.name()).collect();
-            format!("{name:?}: expected one of {}", names.join(", "))
-        })
-    }
-
-    /// Name as in the config.
-    pub fn name(self) -> &'static str {
+    /// Stable snake-case name, as in the config, the summary and the CLI (`walking-trot` is
+    /// accepted for `walking_trot` in both).
+    pub fn as_str(self) -> &'static str {
         match self {
             GaitKind::Trot => "trot",
             GaitKind::WalkingTrot => "walking_trot",
@@ -144,7 +136,9 @@ pub struct Scenario {
     /// limit and the feet off the friction limit on every slope; without thrust it is what climbs
     /// to 38–40°. Default 1; 0 is the paper's stance (feet under the hips).
     pub lean: f64,
-    /// Seed of the sensor noise (and of anything random). Default 0.
+    /// Seed of the sensor noise (and of anything random). Range [0, 2⁶³ − 1]
+    /// ([`bounds::SEED_MAX`]: TOML integers are signed 64-bit). Default 0.
+    #[serde(deserialize_with = "seed")]
     pub seed: u64,
     /// What the controller knows: `kf` (the onboard estimator on IMU and encoder frames) or
     /// `truth` (the plant's true state and slope, for comparison). Default kf.
@@ -223,47 +217,73 @@ fn default_mpc() -> MpcSettings {
     m
 }
 
-/// Recursively replaces the entries of `base` by those of `top` (tables merge, values replace).
-fn overlay(base: &mut toml::Table, top: toml::Table) {
-    for (k, v) in top {
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
-            (_, v) => {
-                base.insert(k, v);
-            }
-        }
+/// Range of [`Scenario::slope_deg`] (deg).
+pub const SLOPE_DEG: Range = Range { lo: 0.0, hi: 180.0, lo_open: false };
+/// Range of [`Scenario::distance_m`] (m).
+pub const DISTANCE_M: Range = Range { lo: 0.0, hi: 100.0, lo_open: true };
+/// Range of [`Scenario::duration_s`] (s): with the rates, what bounds a run's time.
+pub const DURATION_S: Range = Range { lo: 0.0, hi: 600.0, lo_open: true };
+/// Range of [`Scenario::mpc_rate_hz`] (Hz).
+pub const MPC_RATE_HZ: Range = Range { lo: 1.0, hi: 1000.0, lo_open: false };
+/// Range of the log rates [`OutputConfig::scene_hz`], [`OutputConfig::series_hz`] (Hz).
+pub const LOG_RATE_HZ: Range = Range { lo: 0.0, hi: 1000.0, lo_open: true };
+
+/// `seed` from TOML: an integer in [0, [`bounds::SEED_MAX`]], refused in the parse (so that the
+/// error has the file's line) rather than later.
+fn seed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    let v = u64::deserialize(d)?;
+    if v > bounds::SEED_MAX {
+        return Err(serde::de::Error::custom(format!(
+            "{v} is above {} ({})",
+            bounds::SEED_MAX,
+            bounds::SEED_WHY
+        )));
+    }
+    Ok(v)
+}
+
+fn range(field: &'static str, value: f64, range: Range) -> Result<(), RunError> {
+    if range.contains(value) {
+        Ok(())
+    } else {
+        Err(RunError::OutOfRange { field, value, range })
     }
 }
 
-fn range(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), RunError> {
-    let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
-    if ok {
-        Ok(())
-    } else {
-        let l = if lo_open { "(" } else { "[" };
-        Err(RunError::Config(format!("{field} = {v} is outside {l}{lo}, {hi}]")))
-    }
+/// `[lo, hi]` / `(lo, hi]`.
+const fn closed(lo: f64, hi: f64) -> Range {
+    Range { lo, hi, lo_open: false }
+}
+
+const fn open(lo: f64, hi: f64) -> Range {
+    Range { lo, hi, lo_open: true }
 }
 
 impl Scenario {
-    /// Parses a TOML scenario; unknown keys and bad types are errors naming the key.
+    /// Parses a TOML scenario; unknown keys, bad types and overflows are errors naming the key
+    /// and the line ([`RunError::Toml`]).
     ///
     /// The file is laid over the full default scenario, so a partial nested table keeps the
     /// defaults of its place: `[mpc.problem]` with one key keeps the MPC's horizon and GRF bound,
     /// not those of the open-loop planner that `ProblemSettings::default()` describes.
     pub fn from_toml(text: &str) -> Result<Self, RunError> {
-        let cfg = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
-        // typed parse first: its errors name the key and the line
-        toml::from_str::<Self>(text).map_err(|e| cfg(&e))?;
-        let user: toml::Table = text.parse().map_err(|e| cfg(&e))?;
-        let mut merged = toml::Table::try_from(Self::default()).map_err(|e| cfg(&e))?;
-        overlay(&mut merged, user);
-        merged.try_into().map_err(|e| cfg(&e))
+        crate::scenario_file::parse(text, None)
+    }
+
+    /// Reads a TOML scenario file ([`Self::from_toml`]; errors name the file too).
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, RunError> {
+        crate::scenario_file::load(path.as_ref())
     }
 
     /// The full default scenario as TOML.
     pub fn default_toml() -> String {
         toml::to_string_pretty(&Self::default()).unwrap_or_default()
+    }
+
+    /// [`Self::default_toml`] with the bounds on the sizes that drive memory and time
+    /// ([`crate::bounds`]) and the time-driving ranges as trailing comments.
+    pub fn default_toml_annotated() -> String {
+        crate::scenario_file::annotated_default()
     }
 
     /// Default log path: `wair-<slope>deg.mcap`.
@@ -326,26 +346,32 @@ impl Scenario {
 
     /// Checks every field; the error names the field, the value and the allowed range.
     pub fn validate(&self) -> Result<(), RunError> {
-        range("slope_deg", self.slope_deg, 0.0, 180.0, false)?;
-        range("distance_m", self.distance_m, 0.0, 100.0, true)?;
-        range("duration_s", self.duration_s, 0.0, 600.0, true)?;
-        range("speed_mps", self.speed_mps, 0.0, 1.0, false)?;
-        range("mu", self.mu, 0.0, 10.0, true)?;
-        range("mu_plan", self.mu_plan, 0.0, 10.0, true)?;
-        range("lean", self.lean, 0.0, 1.0, false)?;
-        range("mpc_rate_hz", self.mpc_rate_hz, 1.0, 1000.0, false)?;
-        range("fall_tilt_deg", self.fall_tilt_deg, 0.0, 180.0, true)?;
-        range("fall_slide_m", self.fall_slide_m, 0.0, 100.0, true)?;
-        range("startup_hold_s", self.startup_hold_s, 0.3, 10.0, false)?;
-        range("output.scene_hz", self.output.scene_hz(), 0.0, 1000.0, true)?;
-        range("output.series_hz", self.output.series_hz(), 0.0, 1000.0, true)?;
+        range("slope_deg", self.slope_deg, SLOPE_DEG)?;
+        range("distance_m", self.distance_m, DISTANCE_M)?;
+        range("duration_s", self.duration_s, DURATION_S)?;
+        range("speed_mps", self.speed_mps, closed(0.0, 1.0))?;
+        range("mu", self.mu, open(0.0, 10.0))?;
+        range("mu_plan", self.mu_plan, open(0.0, 10.0))?;
+        range("lean", self.lean, closed(0.0, 1.0))?;
+        if self.seed > bounds::SEED_MAX {
+            return Err(RunError::TooLarge {
+                field: "seed",
+                value: self.seed,
+                max: bounds::SEED_MAX,
+                why: bounds::SEED_WHY,
+            });
+        }
+        range("mpc_rate_hz", self.mpc_rate_hz, MPC_RATE_HZ)?;
+        range("fall_tilt_deg", self.fall_tilt_deg, open(0.0, 180.0))?;
+        range("fall_slide_m", self.fall_slide_m, open(0.0, 100.0))?;
+        range("startup_hold_s", self.startup_hold_s, closed(0.3, 10.0))?;
+        range("output.scene_hz", self.output.scene_hz(), LOG_RATE_HZ)?;
+        range("output.series_hz", self.output.series_hz(), LOG_RATE_HZ)?;
+        // the summary states thrust as a share of the weight: no weightless worlds
+        range("plant.gravity", self.plant.gravity, open(0.0, 100.0))?;
         // Shared quantities belong to the top level.
         let d = PlantConfig::default();
-        let conflict = |name: &str, top: &str| {
-            Err(RunError::Config(format!(
-                "{name} is set by the top-level `{top}`; remove it from its section"
-            )))
-        };
+        let conflict = |field, top| Err(RunError::SetAtTopLevel { field, top });
         if self.plant.slope_deg != d.slope_deg {
             return conflict("plant.slope_deg", "slope_deg");
         }
@@ -379,26 +405,59 @@ impl Scenario {
             return conflict("mpc.problem.gait (period, duty, phase_offset)", "gait");
         }
         // the MPC's settings first: with a lean, the plant's start posture derives from them
-        self.mpc_settings(&self.robot.params()).validate().map_err(RunError::Mpc)?;
+        let section = |section, source: SectionError| RunError::Section { section, source };
+        let mpc = self.mpc_settings(&self.robot.params());
+        mpc.problem.validate().map_err(|e| section("mpc.problem", e.into()))?;
+        mpc.validate().map_err(|e| section("mpc", e.into()))?;
         let plant = self.plant_config();
-        plant.validate().map_err(RunError::Plant)?;
-        let rate = 1.0 / plant.dt;
-        let ratio = rate / self.mpc_rate_hz;
+        plant.validate().map_err(|e| section("plant", e.into()))?;
+        let physics_hz = 1.0 / plant.dt;
+        let ratio = physics_hz / self.mpc_rate_hz;
         if (ratio - ratio.round()).abs() > 1e-9 {
-            return Err(RunError::Config(format!(
-                "mpc_rate_hz = {} must divide the physics rate {rate} Hz",
-                self.mpc_rate_hz
-            )));
+            return Err(RunError::MpcRateNotDivisor { mpc_rate_hz: self.mpc_rate_hz, physics_hz });
         }
-        self.leg_control.validate()?;
-        self.sensors.validate()?;
-        self.estimation.validate()?;
+        self.leg_control.validate().map_err(|e| section("leg_control", e.into()))?;
+        self.sensors.validate().map_err(|e| section("sensors", e.into()))?;
+        self.estimation.validate().map_err(|e| section("estimation", e.into()))?;
         if self.estimator != Estimator::Truth && self.plant.noise.is_active() {
-            return Err(RunError::Config(
-                "plant.noise (white noise on the true state) applies to estimator = \"truth\" only; \
-                 with estimator = \"kf\" (the default) or \"shadow\" the estimator sees the [sensors]"
-                    .into(),
-            ));
+            return Err(RunError::NoiseWithoutTruth);
+        }
+        if self.estimator != Estimator::Truth {
+            // the estimator runs (kf, shadow): it must accept what the sensors can read (they
+            // saturate at their ranges; encoders within the joint ranges) ...
+            let lim = &self.estimation.frame_limits;
+            let jr = &plant.joint_ranges;
+            let joints =
+                [jr.frontal, jr.sagittal, jr.knee].iter().flatten().fold(0.0f64, |m, q| m.max(q.abs()));
+            for (field, value, sensor, needed) in [
+                (
+                    "estimation.frame_limits.gyro_range",
+                    lim.gyro_range,
+                    "sensors.gyro_range",
+                    self.sensors.gyro_range,
+                ),
+                (
+                    "estimation.frame_limits.accel_range",
+                    lim.accel_range,
+                    "sensors.accel_range",
+                    self.sensors.accel_range,
+                ),
+                (
+                    "estimation.frame_limits.joint_range",
+                    lim.joint_range,
+                    "the largest |plant.joint_ranges|",
+                    joints,
+                ),
+            ] {
+                if value < needed {
+                    return Err(RunError::RejectsSensorFrames { field, value, sensor, needed });
+                }
+            }
+            // ... and, held still, be ready by the release
+            let needed_s = self.estimation.settle_s() + 2.0 * plant.dt;
+            if self.startup_hold_s < needed_s {
+                return Err(RunError::StartupTooShort { hold_s: self.startup_hold_s, needed_s });
+            }
         }
         Ok(())
     }
@@ -428,14 +487,13 @@ mod tests {
         let s = Scenario::from_toml("gait = \"crawl\"\n[mpc.problem.gait]\nperiod = 1.0\nduty = [0.75, 0.75, 0.75, 0.75]\nphase_offset = [0.5, 0.0, 0.25, 0.75]\n").unwrap();
         s.validate().unwrap();
         assert_eq!(Scenario::from_toml("gait = \"walking-trot\"\n").unwrap().gait, GaitKind::WalkingTrot);
-        // the CLI's names are the config's
+        // the names the CLI and the summary use are the config's
         for g in GaitKind::ALL {
-            assert_eq!(GaitKind::from_name(g.name()), Ok(g));
-            let toml = format!("gait = \"{}\"\n", g.name());
+            let toml = format!("gait = \"{}\"\n", g.as_str());
             assert_eq!(Scenario::from_toml(&toml).unwrap().gait, g);
         }
-        assert_eq!(GaitKind::from_name("walking-trot"), Ok(GaitKind::WalkingTrot));
-        assert!(GaitKind::from_name("gallop").unwrap_err().contains("walking_trot"));
+        let e = Scenario::from_toml("gait = \"gallop\"").unwrap_err().to_string();
+        assert!(e.contains("gait") && e.contains("walking_trot"), "{e}");
     }
 
     #[test]
@@ -455,6 +513,9 @@ mod tests {
         assert!(s.validate().unwrap_err().to_string().contains("slope_deg"));
         let s = Scenario { mu: f64::NAN, ..Default::default() };
         assert!(s.validate().unwrap_err().to_string().contains("mu"));
+        let mut s = Scenario::default();
+        s.plant.gravity = -0.0;
+        assert!(s.validate().unwrap_err().to_string().contains("plant.gravity = -0 is outside (0, 100]"));
         let s = Scenario { mpc_rate_hz: 300.0, ..Default::default() };
         assert!(s.validate().unwrap_err().to_string().contains("mpc_rate_hz"));
         let s = Scenario::from_toml("[plant]\nslope_deg = 30").unwrap();
@@ -479,6 +540,61 @@ mod tests {
         // with a lean, a bad reference height is named as such, not as the start posture it feeds
         let s = Scenario::from_toml("lean = 1.0\n[mpc.problem.reference]\nheight = -0.1").unwrap();
         assert!(s.validate().unwrap_err().to_string().contains("reference.height"));
+    }
+
+    /// The estimator's frame limits must accept every reading the sensors can deliver.
+    #[test]
+    fn frame_limits_accept_the_sensors_readings() {
+        let mut s = Scenario::default();
+        s.estimation.frame_limits.accel_range = 1.0;
+        let e = s.validate().unwrap_err();
+        assert!(matches!(e, RunError::RejectsSensorFrames { .. }) && e.is_input(), "{e:?}");
+        assert!(e
+            .to_string()
+            .contains("estimation.frame_limits.accel_range = 1 is below sensors.accel_range = 235"));
+        let mut s = Scenario::default();
+        s.estimation.frame_limits.joint_range = 1.0;
+        assert!(s.validate().unwrap_err().to_string().contains("joint_range = 1 is below"));
+        let mut s = Scenario::default();
+        s.sensors.gyro_range = 10.0;
+        s.estimation.frame_limits.gyro_range = 10.0;
+        s.validate().unwrap();
+        s.estimator = Estimator::Truth;
+        s.estimation.frame_limits.gyro_range = 1.0;
+        s.validate().unwrap();
+    }
+
+    /// The start-up hold must cover the estimator's settling (calibration, the prior's fade): a
+    /// slower prior is refused naming both fields; held as long as `validate` asks, the
+    /// estimator is ready at the release and the run starts.
+    #[test]
+    fn startup_hold_covers_the_estimators_settling() {
+        let mut s = Scenario::default();
+        s.estimation.plane.prior_s = 0.58;
+        let e = s.validate().unwrap_err();
+        assert!(matches!(e, RunError::StartupTooShort { .. }) && e.is_input(), "{e:?}");
+        let msg = e.to_string();
+        assert!(msg.contains("startup_hold_s = 0.5") && msg.contains("estimation.plane.prior_s"), "{msg}");
+        // the truth mode holds nothing
+        Scenario { estimator: Estimator::Truth, ..s.clone() }.validate().unwrap();
+        // twice the default prior (0.75 s to settle): 0.5 s is short, just long enough is accepted
+        // and the run gets past its start-up
+        s.estimation.plane.prior_s = 0.04;
+        let needed = s.estimation.settle_s() + 2.0 * s.plant_config().dt;
+        assert!((needed - (0.2 + 0.04 * (0.1f64 / 1e-7).ln() + 0.002)).abs() < 1e-12, "{needed}");
+        assert!(matches!(s.validate(), Err(RunError::StartupTooShort { .. })));
+        s.startup_hold_s = needed - 0.01;
+        assert!(matches!(s.validate(), Err(RunError::StartupTooShort { .. })));
+        s.startup_hold_s = needed;
+        s.validate().unwrap();
+        let dir = std::env::temp_dir().join(format!("wair-startup-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        s.duration_s = 0.05;
+        s.output.no_log = true;
+        s.output.summary = Some(dir.join("s.json"));
+        let out = crate::run(&s, &crate::RunHooks::default()).unwrap();
+        assert!(out.summary.sim_time_s > 0.0);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// `lean` reaches the planner and starts the plant in the leaned stance: feet `λ h tan θ`

@@ -219,7 +219,7 @@ impl Summary {
             mu_plan: sc.mu_plan,
             lean: sc.lean,
             reference_height_m: sc.mpc.problem.reference.height,
-            gait: sc.gait.name().into(),
+            gait: sc.gait.as_str().into(),
             mpc_formulation: sc.mpc.problem.formulation.as_str().into(),
             reached_distance: matches!(r.end, End::Completed),
             end: match r.end {

@@ -5,14 +5,15 @@ use std::path::PathBuf;
 /// Errors of writing, serving or reading a wair log.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The log file could not be created (missing directory, no permission, a directory in the way).
-    #[error("cannot create log file {}: {source}", .path.display())]
+    /// The log file could not be created (missing directory, no permission, a directory in the
+    /// way; see [`outfile`] for the path policy).
+    #[error("cannot create log file: {source}")]
     Create {
         /// The requested log path.
         path: PathBuf,
-        /// The I/O error.
+        /// The path policy's error (names the path).
         #[source]
-        source: std::io::Error,
+        source: outfile::Error,
     },
     /// Writing to the log failed (disk full, I/O error), reported by the first `write_*` call
     /// after the failure or by [`crate::LogWriter::finish`].
@@ -35,16 +36,14 @@ pub enum Error {
         #[source]
         source: serde_json::Error,
     },
-    /// The finished log could not be moved from its partial name to the requested path.
-    #[error("cannot move finished log {} to {}: {source}", .from.display(), .to.display())]
-    Rename {
+    /// The finished log could not be synced or moved from its partial name to the requested path.
+    #[error("cannot finish log {}: {source}", .from.display())]
+    Finish {
         /// The partial file (left in place, complete and readable).
         from: PathBuf,
-        /// The requested path.
-        to: PathBuf,
-        /// The I/O error.
+        /// The path policy's error (names the requested path).
         #[source]
-        source: std::io::Error,
+        source: outfile::Error,
     },
     /// The live-view options are invalid (address not `host:port`, rate negative or not finite).
     #[error("live view on {addr}: {reason}")]

@@ -2,8 +2,11 @@
 //!
 //! # File policy: nothing written is lost, no half-written file looks valid
 //!
-//! - [`LogWriter::create`] opens `<path>.partial` (e.g. `wair-45deg.mcap.partial`); the requested
-//!   path is not touched until the run ends.
+//! The path goes through [`outfile`], the path policy of every wair output:
+//!
+//! - A regular file or a path that does not exist (a symbolic link: the file it points to):
+//!   [`LogWriter::create`] opens `<path>.partial` (e.g. `wair-45deg.mcap.partial`); the
+//!   requested path is not touched until the run ends.
 //! - [`LogWriter::finish`] records the end status ([`RunEnd`]) and the run config in a `wair.run`
 //!   metadata record, writes the MCAP summary and footer, syncs the file and renames it atomically
 //!   to `<path>`. Call it on every ending the caller sees: completion, a fall, an error and Ctrl-C
@@ -13,6 +16,9 @@
 //!   under its `.partial` name: a readable MCAP holding everything logged, which no tool globbing
 //!   `*.mcap` mistakes for a finished run.
 //! - A process killed outright (SIGKILL, power loss) leaves `<path>.partial` without a footer.
+//! - `-` (stdout), a FIFO or a character device: streamed directly, no `.partial`. MCAP does not
+//!   need to seek — the writer then keeps each chunk in memory until it is complete (the SDK's
+//!   `disable_seeking`) — so a reader at the other end of a pipe gets a complete, indexed file.
 //!
 //! # Through the SDK
 //!
@@ -29,8 +35,7 @@
 
 use std::any::TypeId;
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -38,6 +43,7 @@ use std::time::Instant;
 
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use foxglove::{Channel, Context, Encode, FoxgloveError, McapWriterHandle, PartialMetadata, RawChannel};
+use outfile::OutFile;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
@@ -158,14 +164,14 @@ impl Latch {
     }
 }
 
-/// `BufWriter<File>` that records its first error in a [`Latch`] and refuses to write after it.
+/// The output file that records its first error in a [`Latch`] and refuses to write after it.
 struct LatchedFile {
-    file: BufWriter<File>,
+    file: OutFile,
     latch: Arc<Latch>,
 }
 
 impl LatchedFile {
-    fn guard<T>(&mut self, f: impl FnOnce(&mut BufWriter<File>) -> io::Result<T>) -> io::Result<T> {
+    fn guard<T>(&mut self, f: impl FnOnce(&mut OutFile) -> io::Result<T>) -> io::Result<T> {
         if self.latch.failed() {
             return Err(io::Error::other("an earlier write to the file failed"));
         }
@@ -242,12 +248,7 @@ impl std::fmt::Debug for LogWriter {
     }
 }
 
-/// `<path>.partial`.
-pub fn partial_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".partial");
-    PathBuf::from(s)
-}
+pub use outfile::partial_path;
 
 /// A raw channel on `ctx` for messages of type `T` (protobuf for the SDK's types), named `schema`.
 fn raw_channel<T: Encode>(ctx: &Arc<Context>, topic: &str) -> Result<Arc<RawChannel>, FoxgloveError> {
@@ -259,7 +260,8 @@ impl LogWriter {
     ///
     /// # Errors
     /// [`Error::Create`] naming `path` if `<path>.partial` cannot be created (missing directory, no
-    /// permission) or `path` is a directory.
+    /// permission), a stream target cannot be opened, or `path` is a directory, block device or
+    /// socket.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, Error> {
         Self::create_with(path, LogOptions::default())
     }
@@ -270,14 +272,12 @@ impl LogWriter {
     /// As [`LogWriter::create`]; [`Error::Write`] if the MCAP header cannot be written.
     pub fn create_with(path: impl AsRef<Path>, options: LogOptions) -> Result<Self, Error> {
         let path = path.as_ref().to_path_buf();
-        let create_err = |source| Error::Create { path: path.clone(), source };
-        if path.is_dir() {
-            return Err(create_err(io::Error::other("it is a directory")));
-        }
-        let partial = partial_path(&path);
-        let file = File::create(&partial).map_err(create_err)?;
+        let file = OutFile::create(&path).map_err(|source| Error::Create { path: path.clone(), source })?;
+        // the file being written: `<file>.partial`, or the stream itself
+        let partial = file.target().partial().unwrap_or_else(|| path.clone());
+        let seekable = file.is_seekable();
         let latch = Arc::new(Latch::default());
-        let sink = LatchedFile { file: BufWriter::with_capacity(1 << 16, file), latch: latch.clone() };
+        let sink = LatchedFile { file, latch: latch.clone() };
         let ctx = match &options.live {
             Some(live) => live.context().clone(),
             None => Context::new(),
@@ -285,7 +285,8 @@ impl LogWriter {
         let mcap_options = foxglove::McapWriteOptions::new()
             .profile("")
             .compression(if options.compress { Some(foxglove::McapCompression::Zstd) } else { None })
-            .compression_threads(0);
+            .compression_threads(0)
+            .disable_seeking(!seekable);
         let write_err = |source| Error::Write { path: partial.clone(), source };
         let mcap = ctx.mcap_writer_with_options(mcap_options).create(sink).map_err(write_err)?;
         let tf = ctx.channel_builder(TOPIC_TF).build::<FrameTransforms>();
@@ -322,7 +323,7 @@ impl LogWriter {
         &self.path
     }
 
-    /// The path written until [`LogWriter::finish`] renames it.
+    /// The path written until [`LogWriter::finish`] renames it (the path itself for a stream).
     pub fn partial_path(&self) -> &Path {
         &self.partial
     }
@@ -442,12 +443,12 @@ impl LogWriter {
         m
     }
 
-    /// Writes `wair.run`, the summary and the footer into the partial file and syncs it; leaves
-    /// the writer closed.
-    fn close(&mut self, end: &RunEnd) -> Result<(), Error> {
+    /// Writes `wair.run`, the summary and the footer into the partial file; leaves the writer
+    /// closed and returns the file (flushed; not yet synced or renamed).
+    fn close(&mut self, end: &RunEnd) -> Result<Option<OutFile>, Error> {
         let meta = self.run_metadata(end);
         let Some(mcap) = self.mcap.take() else {
-            return Ok(());
+            return Ok(None);
         };
         let write_err = |source| Error::Write { path: self.partial.clone(), source };
         let meta_result = mcap.write_metadata(RUN_METADATA, meta);
@@ -457,26 +458,24 @@ impl LogWriter {
             return Err(write_err(self.latch.take().into()));
         }
         meta_result.map_err(write_err)?;
-        let file = closed.map_err(write_err)?;
-        let file = file.file.into_inner().map_err(|e| write_err(e.into_error().into()))?;
-        file.sync_all().map_err(|e| write_err(e.into()))?;
-        Ok(())
+        let mut file = closed.map_err(write_err)?.file;
+        file.flush().map_err(|e| write_err(e.into()))?;
+        Ok(Some(file))
     }
 
     /// Ends the run: records `end` and the config in `wair.run`, finishes the MCAP (summary,
-    /// footer), syncs and renames `<path>.partial` to `<path>`. Returns the final path.
+    /// footer), syncs and renames `<path>.partial` to `<path>` (a stream: flushes it). Returns
+    /// the final path (a symbolic link's target).
     ///
     /// # Errors
     /// [`Error::Write`] if the file cannot be completed (it then stays at the partial name);
-    /// [`Error::Rename`] if the rename fails (the complete file stays at the partial name).
+    /// [`Error::Finish`] if the sync or the rename fails (the complete file stays at the partial
+    /// name).
     pub fn finish(mut self, end: RunEnd) -> Result<PathBuf, Error> {
-        self.close(&end)?;
-        std::fs::rename(&self.partial, &self.path).map_err(|source| Error::Rename {
-            from: self.partial.clone(),
-            to: self.path.clone(),
-            source,
-        })?;
-        Ok(self.path.clone())
+        let Some(file) = self.close(&end)? else {
+            return Ok(self.path.clone());
+        };
+        file.commit().map_err(|source| Error::Finish { from: self.partial.clone(), source })
     }
 }
 

@@ -1,0 +1,121 @@
+//! Bad input from the command line speaks: negative numbers reach the range checks, TOML type and
+//! overflow errors name the file, the field and the line, and every size bound is stated at its
+//! bound and above it. Exit code 2 throughout.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn wair(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wair-cli")).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Exit code 2 and a message holding every one of `says`.
+fn refused(args: &[&str], says: &[&str]) {
+    let o = wair(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    for s in says {
+        assert!(stderr(&o).contains(s), "{args:?}: expected {s:?} in: {}", stderr(&o));
+    }
+}
+
+fn toml_file(name: &str, text: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wair-input-checks-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn negative_numbers_reach_the_range_check() {
+    refused(&["simulate", "--slope", "-30"], &["slope_deg = -30 is outside [0, 180]"]);
+    refused(&["simulate", "--speed", "-1"], &["speed_mps = -1 is outside [0, 1]"]);
+    refused(&["simulate", "--mu", "-1"], &["mu = -1 is outside (0, 10]"]);
+    refused(&["simulate", "--lean", "-0.5"], &["lean = -0.5 is outside [0, 1]"]);
+    refused(&["simulate", "--seed", "-1"], &["--seed", "-1 is outside [0, 9223372036854775807]"]);
+    refused(&["simulate", "--mpc-rate", "-50"], &["mpc_rate_hz = -50"]);
+    refused(&["simulate", "--live", "--live-rate", "-1"], &["--live-rate -1"]);
+    refused(&["sweep", "--slopes", "-10,20"], &["slope_deg = -10 is outside [0, 180]"]);
+    refused(&["sweep", "--jobs", "-2"], &["--jobs", "-2 is outside [1, 64]"]);
+    refused(&["plan", "--slope", "-5"], &["--slope -5 is outside [0, 180]"]);
+    refused(&["plan", "--knots", "-3"], &["--knots", "-3 is outside [1, 64]"]);
+    refused(&["plan", "--mu", "-0.7"], &["mu", "-0.7"]);
+    refused(&["report", "--from", ".", "--snapshots", "-1"], &["--snapshots", "-1 is outside [1, 12]"]);
+}
+
+#[test]
+fn toml_type_and_overflow_errors_name_file_field_and_line() {
+    let cases = [
+        (
+            "seed.toml",
+            "slope_deg = 30.0\nseed = 18446744073709551615\n",
+            ":2:8: `seed`",
+            "9223372036854775807",
+        ),
+        ("type.toml", "[mpc.problem]\nknots = \"many\"\n", ":2:9: `mpc.problem.knots`", "invalid type"),
+        ("neg.toml", "\n[mpc.scp]\nqp_max_iter = -1\n", ":3:15: `mpc.scp.qp_max_iter`", "[0, 4294967295]"),
+        ("big.toml", "duration_s = 1e999\n", ":1:", "duration_s"),
+    ];
+    for (name, text, at, says) in cases {
+        let p = toml_file(name, text);
+        for cmd in [&["simulate", "--config", s(&p)][..], &["config", "--check", s(&p)]] {
+            refused(cmd, &[&format!("{}{at}", s(&p)), says]);
+        }
+    }
+}
+
+#[test]
+fn sizes_are_refused_above_their_bound_and_accepted_at_it() {
+    // the horizon: a torso plan at 129 knots runs; 130 and more are refused with the bound
+    let o = wair(&["plan", "--knots", "64", "--cycles", "2", "--formulation", "torso", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    refused(&["plan", "--knots", "64", "--cycles", "3"], &["193 knots is above 129"]);
+    refused(&["plan", "--knots", "65"], &["--knots", "65 is outside [1, 64]"]);
+    let at = toml_file("at.toml", "[mpc.problem]\nknots = 129\nintervals_per_period = 64\n");
+    let o = wair(&["config", "--check", s(&at)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let above = toml_file("above.toml", "[mpc.problem]\nknots = 100000\n");
+    refused(&["simulate", "--config", s(&above)], &["mpc.problem", "`knots`: 100000 is above 129"]);
+    let above = toml_file("above-ipp.toml", "[mpc.problem]\nintervals_per_period = 128\n");
+    refused(&["config", "--check", s(&above)], &["`intervals_per_period`: 128 is above 64"]);
+    let full = toml_file(
+        "full.toml",
+        "[mpc.problem]\nformulation = \"full\"\nknots = 129\nintervals_per_period = 16\n",
+    );
+    refused(&["config", "--check", s(&full)], &["knots × intervals_per_period", "2064 is above 1056"]);
+    let caps = toml_file("caps2.toml", "[mpc]\ncold_start_iterations = 101\n[mpc.scp]\nqp_max_iter = 100\n");
+    refused(&["config", "--check", s(&caps)], &["`cold_start_iterations`: 101 is above 100"]);
+    let caps = toml_file("caps3.toml", "[mpc.scp]\nmax_iterations = 100\nqp_max_iter = 101\n");
+    refused(&["config", "--check", s(&caps)], &["`scp.qp_max_iter`: 101 is above 100"]);
+    // the batch: slopes and jobs
+    let slopes: Vec<String> = (0..182).map(|i| format!("{}", i as f64 * 0.5)).collect();
+    refused(&["sweep", "--slopes", &slopes.join(",")], &["--slopes: 182 slopes is above 181"]);
+    refused(&["sweep", "--slopes", "10,20,10"], &["--slopes: 10 is listed twice"]);
+    refused(&["sweep", "--jobs", "65"], &["65 is outside [1, 64]"]);
+}
+
+#[test]
+fn print_default_states_the_bounds() {
+    let o = wair(&["config", "--print-default"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    for says in [
+        "knots = 9  # 2 to 129",
+        "intervals_per_period = 8  # 1 to 64",
+        "max_iterations = 1  # 1 to 100",
+        "qp_max_iter = 30  # 1 to 100",
+        "cold_start_iterations = 30  # 1 to 100",
+        "duration_s = 25.0  # range (0, 600]",
+        "seed = 0  # 0 to 9223372036854775807",
+        "sweep --slopes takes at most 181 slopes",
+    ] {
+        assert!(text.contains(says), "{says:?} not in\n{text}");
+    }
+}
