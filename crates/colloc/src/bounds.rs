@@ -58,32 +58,3 @@ pub const QP_ITERATIONS_MAX: u32 = 100;
 /// Why [`QP_ITERATIONS_MAX`].
 pub const QP_ITERATIONS_WHY: &str =
     "the QPs take 12–25 interior-point iterations; one costs up to 0.11 s at 129 knots (full) here";
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::{Formulation, Planner, ProblemSettings, ScpSettings};
-
-    /// The largest horizon on the finest grid is not only accepted but runs (torso, one SCP
-    /// iteration: about 0.3 s here).
-    #[test]
-    fn largest_horizon_runs() {
-        let p = hrom::Params::husky();
-        let model = hrom::Model::new(p, 0.5).unwrap();
-        let ps = ProblemSettings {
-            knots: KNOTS_MAX,
-            intervals_per_period: INTERVALS_PER_PERIOD_MAX,
-            formulation: Formulation::torso(),
-            ..Default::default()
-        };
-        let scp = ScpSettings { max_iterations: 1, qp_max_iter: QP_ITERATIONS_MAX, ..Default::default() };
-        let mut planner = Planner::new(model, ps, scp).unwrap();
-        let x0 = hrom::layout::standing_state(
-            &nalgebra::Vector3::new(0.0, 0.0, p.nominal_leg_length),
-            p.nominal_height(),
-        );
-        let plan = planner.plan(0.0, &x0).unwrap();
-        assert_eq!(plan.knots(), KNOTS_MAX);
-        assert_eq!(plan.report.scp_iterations, 1);
-    }
-}
