@@ -91,6 +91,16 @@ pub fn snapshots(s: &str) -> Result<usize, String> {
     integer(s, 1, max, "the strip is 300 px wide per instant").map(|v| v as usize)
 }
 
+/// `report --window`: a duration in (0, 1e6] s (a NaN, negative or zero window is refused, not
+/// ignored).
+pub fn window(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| "expected a number of seconds in (0, 1e6]".to_owned())?;
+    if !(v.is_finite() && v > 0.0 && v <= 1e6) {
+        return Err(format!("{v} is outside (0, 1e6] s"));
+    }
+    Ok(v)
+}
+
 /// An output directory (`--out`): created if missing; `-` and anything but a directory refused
 /// (exit code 2, naming the flag and the path).
 pub fn output_dir(flag: &str, dir: &Path) -> anyhow::Result<()> {
@@ -140,5 +150,9 @@ mod tests {
         assert!(intervals("65").is_err() && intervals("-16").is_err());
         assert_eq!(cycles("128"), Ok(128));
         assert!(cycles("129").is_err());
+        assert_eq!(window("2.5"), Ok(2.5));
+        for bad in ["0", "-1", "nan", "inf", "1e7"] {
+            assert!(window(bad).unwrap_err().contains("is outside (0, 1e6] s"), "{bad}");
+        }
     }
 }

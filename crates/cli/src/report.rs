@@ -38,8 +38,9 @@ pub struct ReportArgs {
     /// Output directory for the figures (PNG and SVG); created if missing.
     #[arg(long, default_value = "docs/figures")]
     pub out: PathBuf,
-    /// Plot only the last this many seconds of each run in the time plots (s). Default: all.
-    #[arg(long)]
+    /// Plot only the last this many seconds of each run in the time plots (s), in (0, 1e6].
+    /// Default: all.
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::args::window)]
     pub window: Option<f64>,
     /// Number of instants in the snapshot strip, 1 to 12. Default 5.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::args::snapshots)]
@@ -336,7 +337,7 @@ pub(crate) fn generate(args: &ReportArgs) -> anyhow::Result<Outcome> {
     crate::args::output_dir("--out", &args.out)?;
     register_fonts()?;
     let out = &args.out;
-    let window = args.window.filter(|w| w.is_finite() && *w > 0.0);
+    let window = args.window;
     let mut o = Outcome::default();
     o.add("grf_cone", contact::grf_cone(&runs), out)?;
     o.add("swing_paths", contact::swing_paths(&runs), out)?;

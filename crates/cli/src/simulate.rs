@@ -247,7 +247,7 @@ pub struct SweepArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = args::jobs)]
     jobs: Option<usize>,
     /// Run only shard i of n (`i/n`, 0-based): slope j belongs to shard j mod n.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     shard: Option<String>,
     /// Output directory for logs, summaries and the table.
     #[arg(long, default_value = "sweep")]

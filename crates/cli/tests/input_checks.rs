@@ -48,6 +48,10 @@ fn negative_numbers_reach_the_range_check() {
     refused(&["plan", "--knots", "-3"], &["--knots", "-3 is outside [1, 64]"]);
     refused(&["plan", "--mu", "-0.7"], &["mu", "-0.7"]);
     refused(&["report", "--from", ".", "--snapshots", "-1"], &["--snapshots", "-1 is outside [1, 12]"]);
+    refused(&["report", "--from", ".", "--window", "-2"], &["--window", "-2 is outside (0, 1e6] s"]);
+    refused(&["sweep", "--shard", "-1/4"], &["--shard \"-1/4\"", "0 <= i < n"]);
+    refused(&["simulate", "--distance", "-1"], &["distance_m = -1 is outside (0, 100]"]);
+    refused(&["simulate", "--duration", "-1"], &["duration_s = -1 is outside (0, 600]"]);
 }
 
 #[test]
@@ -99,6 +103,15 @@ fn sizes_are_refused_above_their_bound_and_accepted_at_it() {
     refused(&["sweep", "--slopes", &slopes.join(",")], &["--slopes: 182 slopes is above 181"]);
     refused(&["sweep", "--slopes", "10,20,10"], &["--slopes: 10 is listed twice"]);
     refused(&["sweep", "--jobs", "65"], &["65 is outside [1, 64]"]);
+    // at the bounds: 181 slopes and 64 jobs are accepted (one shard of them runs: slope 0)
+    let slopes: Vec<String> = (0..181).map(|i| i.to_string()).collect();
+    let out = std::env::temp_dir().join(format!("wair-input-checks-{}/sweep-at-bound", std::process::id()));
+    let args =
+        ["sweep", "--slopes", &slopes.join(","), "--shard", "0/181", "--jobs", "64", "--duration", "0.2"];
+    let o = wair(&[&args[..], &["--out", s(&out)]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("sweep-shard0of181.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 2, "a header and the one slope of the shard: {csv}");
 }
 
 #[test]
