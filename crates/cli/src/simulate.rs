@@ -58,6 +58,26 @@ pub struct ScenarioFlags {
     /// Write no MCAP log.
     #[arg(long)]
     no_log: bool,
+    /// Terrain profile `angle:length,…` (deg:m along the surface), e.g. `0:0.6,45:3` — 0.6 m flat,
+    /// then 45° for 3 m; the robot starts on the first segment.
+    #[arg(long, value_name = "ANGLE:LENGTH,...", allow_hyphen_values = true)]
+    terrain: Option<String>,
+}
+
+/// `0:0.6,45:3` → `[[0, 0.6], [45, 3]]`; an error names the piece.
+fn parse_terrain(text: &str) -> Result<Vec<[f64; 2]>, String> {
+    text.split(',')
+        .enumerate()
+        .map(|(k, piece)| {
+            let (a, l) = piece
+                .split_once(':')
+                .ok_or_else(|| format!("--terrain segment {k} `{piece}`: expected ANGLE:LENGTH (deg:m)"))?;
+            let num = |v: &str, what: &str| {
+                v.trim().parse::<f64>().map_err(|e| format!("--terrain segment {k} {what} `{v}`: {e}"))
+            };
+            Ok([num(a, "angle_deg")?, num(l, "length_m")?])
+        })
+        .collect()
 }
 
 impl ScenarioFlags {
@@ -92,6 +112,9 @@ impl ScenarioFlags {
         }
         if self.no_log {
             s.output.no_log = true;
+        }
+        if let Some(t) = &self.terrain {
+            s.terrain.segments = parse_terrain(t).map_err(InputError)?;
         }
         Ok(s)
     }
@@ -148,16 +171,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     }
     s.validate().map_err(run_error)?;
     // the log or the summary on stdout: the table goes to stderr
-    let on_stdout: Vec<&str> = [("--log", s.mcap_path()), ("--summary", Some(s.summary_path()))]
-        .into_iter()
-        .filter(|(_, p)| p.as_deref().is_some_and(outfile::is_stdout))
-        .map(|(flag, _)| flag)
-        .collect();
-    if on_stdout.len() > 1 {
-        let msg = format!("{} both write to stdout; send one of them to a file", on_stdout.join(" and "));
-        return Err(InputError(msg).into());
-    }
-    let table_out: fn(&str) -> Result<()> = if on_stdout.is_empty() { print } else { eprint };
+    let table_out = table_output(&s)?;
     let live = if a.live { Some(start_live(&a, &s)?) } else { None };
     let flag = interrupt_flag();
     let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new((s.duration_s * 10.0) as u64) };
@@ -199,8 +213,23 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// Where the results table goes: stdout, or stderr when the log or the summary is written to
+/// stdout; both on stdout is refused (exit code 2).
+pub(crate) fn table_output(s: &Scenario) -> Result<fn(&str) -> Result<()>> {
+    let on_stdout: Vec<&str> = [("--log", s.mcap_path()), ("--summary", Some(s.summary_path()))]
+        .into_iter()
+        .filter(|(_, p)| p.as_deref().is_some_and(outfile::is_stdout))
+        .map(|(flag, _)| flag)
+        .collect();
+    if on_stdout.len() > 1 {
+        let msg = format!("{} both write to stdout; send one of them to a file", on_stdout.join(" and "));
+        return Err(InputError(msg).into());
+    }
+    Ok(if on_stdout.is_empty() { print } else { eprint })
+}
+
 /// A path for the table: `-` as `stdout`.
-fn shown(p: &Path) -> String {
+pub(crate) fn shown(p: &Path) -> String {
     if outfile::is_stdout(p) {
         "stdout".into()
     } else {

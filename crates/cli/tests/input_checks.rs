@@ -127,6 +127,7 @@ fn print_default_states_the_bounds() {
         "cold_start_iterations = 30  # 1 to 100",
         "duration_s = 25.0  # range (0, 600]",
         "seed = 0  # 0 to 9223372036854775807",
+        "segments = []  # [[angle_deg, length_m], …], at most 64 segments",
         "sweep --slopes takes at most 181 slopes",
     ] {
         assert!(text.contains(says), "{says:?} not in\n{text}");

@@ -34,6 +34,7 @@ use crate::error::{check_finite, SimError};
 pub use crate::measurement::{BodyPose, FootState, Measurement};
 use crate::noise::Gaussian;
 use crate::slope::{self, to_na, to_rp};
+use crate::terrain::Terrain;
 use hrom::kinematics::KneeLeg;
 use hrom::{Params, State, N_LEGS};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -51,9 +52,9 @@ pub use onboard::LegJoints;
 /// Half extents of the torso collision box (m). The torso box is an assumption (not published).
 pub const TORSO_HALF_EXTENTS: [f64; 3] = [0.23, 0.09, 0.05];
 /// Radius used for the rotational inertia of the thigh and shin rods and of the hip link (m).
-const LINK_RADIUS: f64 = 0.01;
+pub(crate) const LINK_RADIUS: f64 = 0.01;
 /// Radius of the (sphere-like) hip link for its inertia (m).
-const HIP_LINK_RADIUS: f64 = 0.03;
+pub(crate) const HIP_LINK_RADIUS: f64 = 0.03;
 
 /// What the plant applies during one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,7 +122,8 @@ pub struct Plant {
     world: rp::PhysicsWorld,
     torso: rp::RigidBodyHandle,
     torso_collider: rp::ColliderHandle,
-    ground: rp::ColliderHandle,
+    ground: Vec<rp::ColliderHandle>,
+    terrain: Terrain,
     legs: [LegBodies; N_LEGS],
     time: f64,
     steps: u64,
@@ -139,23 +141,39 @@ fn matrix_to_quat(r: &Matrix3<f64>) -> rp::Rotation {
     rp::Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize()
 }
 
-fn rod_inertia(m: f64, len: f64) -> rp::Vector {
+pub(crate) fn rod_inertia(m: f64, len: f64) -> rp::Vector {
     let t = m * (len * len / 12.0 + LINK_RADIUS * LINK_RADIUS / 4.0);
     rp::Vector::new(t, t, 0.5 * m * LINK_RADIUS * LINK_RADIUS)
 }
 
 impl Plant {
-    /// Builds the plant of `config`, standing in `config.initial` with zero velocity.
+    /// Builds the plant of `config` on the infinite slope of `config.slope_deg`, standing in
+    /// `config.initial` with zero velocity.
     ///
     /// Allocates the Rapier world (13 bodies, 6 colliders, one multibody); stepping it afterwards
     /// reuses Rapier's buffers.
     pub fn new(config: PlantConfig) -> Result<Self, SimError> {
+        let terrain = Terrain::single(config.slope_deg);
+        Self::with_terrain(config, terrain)
+    }
+
+    /// Builds the plant of `config` on `terrain` ([`crate::terrain`]): the plant frame is the
+    /// first segment's (its angle must be `config.slope_deg`), the robot starts on it.
+    pub fn with_terrain(config: PlantConfig, terrain: Terrain) -> Result<Self, SimError> {
         config.validate()?;
+        if terrain.first_angle() != config.slope_rad() {
+            return Err(SimError::Terrain {
+                segment: 0,
+                field: "angle_deg",
+                value: terrain.first_angle().to_degrees(),
+                range: "the plant's slope_deg (the plant frame is the first segment's)",
+            });
+        }
         let params = config.params();
         let geom = KneeLeg::from_params(&params);
         let slope = config.slope_rad();
         let g_s = slope::gravity_s(config.gravity, slope);
-        let (mut world, ground) = slope::new_world(&config);
+        let (mut world, ground) = slope::new_world(&config, &terrain);
         let mu = config.mu;
 
         // Initial posture: every leg at the HROM coordinates of `initial.leg`, torso level, feet on
@@ -256,6 +274,7 @@ impl Plant {
             torso,
             torso_collider,
             ground,
+            terrain,
             legs,
             time: 0.0,
             steps: 0,
@@ -424,14 +443,33 @@ impl Plant {
             foot.velocity =
                 m.velocity + m.rotation * (m.omega.cross(&l) + self.geom.jacobian(&m.q[leg]) * m.qd[leg]);
             if with_contacts {
-                let (f, touching) = slope::contact_force(&self.world, self.ground, lb.foot, self.config.dt);
-                foot.set_force(f);
+                let (f, touching) = slope::contact_force(&self.world, &self.ground, lb.foot, self.config.dt);
+                foot.segment = self.terrain.locate(&foot.position).segment;
+                let n = self.terrain.facets()[foot.segment].normal;
+                foot.set_force(f, &n);
                 foot.contact = touching;
             }
         }
+        let here = self.terrain.locate(&m.position);
+        (m.segment, m.arc_length, m.height) = (here.segment, here.s, here.height);
+        if !self.terrain.is_single() {
+            // On a terrain the COM's nearest facet is ambiguous in a valley (the robot standing on
+            // the floor next to a wall is nearer the wall): progress is where the feet are —
+            // their mean arc length —, the surface under the robot the facet under most feet.
+            let feet = m.feet.map(|f| self.terrain.locate(&f.position));
+            m.arc_length = feet.iter().map(|l| l.s).sum::<f64>() / N_LEGS as f64;
+            let mut count = [0usize; crate::terrain::MAX_SEGMENTS];
+            for l in &feet {
+                count[l.segment.min(crate::terrain::MAX_SEGMENTS - 1)] += 1;
+            }
+            let best = (0..crate::terrain::MAX_SEGMENTS).max_by_key(|&k| (count[k], k)).unwrap_or(0);
+            m.segment = best;
+            let f = &self.terrain.facets()[best.min(self.terrain.facets().len() - 1)];
+            m.height = (m.position - f.start).dot(&f.normal);
+        }
         if with_contacts {
             m.torso_contact =
-                slope::contact_force(&self.world, self.ground, self.torso_collider, self.config.dt).1;
+                slope::contact_force(&self.world, &self.ground, self.torso_collider, self.config.dt).1;
         }
         m
     }
@@ -461,7 +499,8 @@ impl Plant {
             m.q[leg] += v3(n.joint_angle);
             m.qd[leg] += v3(n.joint_rate);
             let f = m.feet[leg].force + v3(n.force);
-            m.feet[leg].set_force(f);
+            let normal = m.feet[leg].surface_normal;
+            m.feet[leg].set_force(f, &normal);
         }
         m
     }
@@ -475,8 +514,19 @@ impl Plant {
     /// the noisy sensed state) projected to HROM, with the feet's ball centres — `foot_radius`
     /// above the slope when standing — on the planner's ground plane z = 0, i.e. the COM height
     /// lowered by the foot radius.
-    pub fn truth_estimate(&self, m: &Measurement, x: &mut State) -> Result<(), SimError> {
+    /// On a terrain the planner's frame is that of `facet` (typically the one under the COM):
+    /// the state is turned into it and measured from its start point
+    /// ([`crate::terrain::Facet::frame`]).
+    pub fn truth_estimate(&self, m: &Measurement, facet: usize, x: &mut State) -> Result<(), SimError> {
         m.hrom_state(&self.geom, x)?;
+        if !self.terrain.is_single() {
+            let f = &self.terrain.facets()[facet.min(self.terrain.facets().len() - 1)];
+            let r = f.frame();
+            let rt = r.transpose();
+            hrom::layout::set_rotation(x, &(rt * m.rotation));
+            hrom::layout::set_position(x, &(rt * (m.position - f.start)));
+            hrom::layout::set_velocity(x, &(rt * m.velocity));
+        }
         x[hrom::layout::P_B + 2] -= self.config.foot_radius;
         Ok(())
     }
@@ -535,9 +585,14 @@ impl Plant {
         self.config.dt
     }
 
-    /// Slope angle θ (rad).
+    /// Slope angle θ (rad) of the plant frame: the (first) segment's.
     pub fn slope(&self) -> f64 {
         self.slope
+    }
+
+    /// The terrain.
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
     }
 
     /// Gravity in S (m/s²).

@@ -12,14 +12,11 @@
 //! started from the estimate; the controller acts on the active plan; the plant steps; the
 //! metrics and the log take the plant's truth.
 use crate::controller::Controller;
-use crate::delayed_mpc::{copy_plan, DelayedMpc};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
-use crate::summary::{RunRecord, Summary, TickStats};
+use crate::stepper::{Stepper, Timing};
+use crate::summary::{RunRecord, Summary};
 use crate::RunError;
-use colloc::{Mpc, Plan};
-use hrom::Model;
-use onboard::{ActivePlan, ContactSchedule, Knots};
 use sim::{Metrics, Plant, PlantInput};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -69,7 +66,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         )?),
         None => None,
     };
-    let plant = Plant::new(scenario.plant_config())?;
+    let plant = Plant::with_terrain(scenario.plant_config(), scenario.terrain()?)?;
     let mut recorder = writer.map(|w| Recorder::new(w, &plant, scenario.mu));
     if let Some(r) = recorder.as_mut() {
         r.set_config(serde_json::to_string(scenario).unwrap_or_default());
@@ -113,24 +110,6 @@ pub fn write_summary(path: &std::path::Path, s: &Summary) -> Result<(), RunError
     Ok(())
 }
 
-/// The plan the legs follow: the MPC's latest plan activated into the onboard's fixed buffers,
-/// and a copy of it for the log.
-struct Active {
-    onboard: ActivePlan,
-    plan: Plan,
-    schedule: ContactSchedule,
-}
-
-impl Active {
-    fn activate(&mut self, plan: &Plan, slope: f64) -> Result<(), RunError> {
-        copy_plan(&mut self.plan, plan);
-        let p = &self.plan;
-        let knots = Knots { t: &p.t, x: &p.x, xdot: &p.xdot, u: &p.u, stance: &p.stance };
-        self.onboard.load(&knots, self.schedule, slope)?;
-        Ok(())
-    }
-}
-
 fn simulate(
     sc: &Scenario,
     mut plant: Plant,
@@ -139,65 +118,33 @@ fn simulate(
 ) -> Result<(Summary, End), RunError> {
     let wall = Instant::now();
     let params = *plant.params();
-    let model = Model::new(params, plant.slope())?;
-    let settings = sc.mpc_settings(&params);
-    let g = settings.problem.gait;
-    let schedule = ContactSchedule { period: g.period, duty: g.duty, phase_offset: g.phase_offset };
-    let mpc = Mpc::new(model, settings)?;
-    let mut active = Active { onboard: ActivePlan::default(), plan: mpc.plan().clone(), schedule };
-    let mut mpc = DelayedMpc::spawn(mpc);
+    let mut stepper = Stepper::new(sc, &params, plant.slope(), Timing::of(sc))?;
     let mut ctl = Controller::new(sc, &plant)?;
     let dt = plant.dt();
-    let steps_per_mpc = sc.steps_per_mpc() as u64;
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
     let mut metrics = Metrics::new(sc.mu, 3);
-    let mut stats = TickStats::default();
     let mut steps: u64 = 0;
-    let x_start = plant.measurement().position;
+    let start = *plant.measurement();
     let fall = FallRule::new(sc);
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
-    let (x0, slope0) = ctl.start(&mut plant)?;
-    mpc.solve(0.0, &x0, slope0)?;
-    let init_ms = {
-        let plan = mpc.plan();
-        if let Some(r) = rec.as_deref_mut() {
-            r.mpc(0.0, &plan)?;
-        }
-        active.activate(&plan, slope0.unwrap_or(plant.slope()))?;
-        plan.report.solve_time_s * 1e3
-    };
+    let input0 = ctl.start(&mut plant)?;
+    stepper.start(0.0, &input0)?;
+    if let Some(r) = rec.as_deref_mut() {
+        r.mpc(0.0, stepper.plan())?;
+    }
     let mut input = PlantInput::default();
     let end = loop {
         let t = plant.time();
         if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             break End::Interrupted;
         }
-        ctl.observe(&mut plant, &active.onboard)?;
-        if steps > 0 && steps % steps_per_mpc == 0 {
-            let (x, slope) = ctl.estimate(&plant)?;
-            if sc.delay {
-                if let Some(t_tick) = mpc.collect()? {
-                    let plan = mpc.plan();
-                    stats.record(&plan);
-                    if let Some(r) = rec.as_deref_mut() {
-                        r.mpc(t_tick, &plan)?;
-                    }
-                    active.activate(&plan, slope.unwrap_or(plant.slope()))?;
-                }
-                mpc.submit(t, &x, slope)?;
-            } else {
-                mpc.solve(t, &x, slope)?;
-                let plan = mpc.plan();
-                stats.record(&plan);
-                if let Some(r) = rec.as_deref_mut() {
-                    r.mpc(t, &plan)?;
-                }
-                active.activate(&plan, slope.unwrap_or(plant.slope()))?;
-            }
+        ctl.observe(&mut plant, stepper.active())?;
+        if let (Some(t_tick), Some(r)) = (stepper.step(t, || ctl.estimate(&plant))?, rec.as_deref_mut()) {
+            r.mpc(t_tick, stepper.plan())?;
         }
-        let planned_stance = ctl.act(&plant, &active.onboard, &params, sc.thrust, &mut input)?;
+        let planned_stance = ctl.act(&plant, stepper.active(), &params, sc.thrust, &mut input)?;
         plant.step(&input)?;
         steps += 1;
         let meas = plant.measurement();
@@ -210,16 +157,16 @@ fn simulate(
                 }
             }
             if steps % scene_every == 0 {
-                r.scene(&plant, meas, plant.applied(), Some(&active.plan))?;
+                r.scene(&plant, meas, plant.applied(), Some(stepper.plan()))?;
             }
         }
-        let climbed = meas.position.x - x_start.x;
+        let climbed = meas.arc_length - start.arc_length;
         if let Some(p) = hooks.progress {
             if steps % 100 == 0 {
                 p(plant.time(), climbed);
             }
         }
-        if let Some(end) = fall.judge(meas, climbed) {
+        if let Some(end) = fall.judge(meas, plant.terrain(), climbed) {
             break end;
         }
         if climbed >= sc.distance_m {
@@ -230,7 +177,7 @@ fn simulate(
         }
     };
     // A solve still in flight when the run ends is joined and dropped.
-    drop(mpc);
+    let (mut stats, init_ms) = stepper.finish();
     metrics.finish();
     let record = RunRecord {
         scenario: sc,
@@ -238,7 +185,8 @@ fn simulate(
         metrics: &metrics,
         stats: &mut stats,
         controller: &ctl,
-        climbed_m: plant.measurement().position.x - x_start.x,
+        climbed_m: plant.measurement().arc_length - start.arc_length,
+        start: &start,
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
         end: &end,
@@ -246,31 +194,35 @@ fn simulate(
     Ok((Summary::assemble(record), end))
 }
 
-/// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the slope
-/// normal, or sliding `fall_slide_m` down the slope.
-struct FallRule {
+/// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the normal
+/// of the surface under the COM, or sliding `fall_slide_m` back along the surface.
+pub(crate) struct FallRule {
     cos_tilt_max: f64,
     slide_m: f64,
 }
 
 impl FallRule {
-    fn new(sc: &Scenario) -> Self {
+    pub(crate) fn new(sc: &Scenario) -> Self {
         Self { cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(), slide_m: sc.fall_slide_m }
     }
 
-    fn judge(&self, m: &sim::Measurement, climbed: f64) -> Option<End> {
-        let up = m.rotation[(2, 2)];
+    pub(crate) fn judge(&self, m: &sim::Measurement, terrain: &sim::Terrain, climbed: f64) -> Option<End> {
+        let up = if terrain.is_single() {
+            m.rotation[(2, 2)]
+        } else {
+            (m.rotation * nalgebra::Vector3::z()).dot(&terrain.facets()[m.segment].normal)
+        };
         if m.torso_contact {
             return Some(End::Fell("torso touched the slope".into()));
         }
         if up < self.cos_tilt_max {
             return Some(End::Fell(format!(
-                "torso tilted {:.0}° from the slope normal",
+                "torso tilted {:.0}° from the surface normal",
                 up.clamp(-1.0, 1.0).acos().to_degrees()
             )));
         }
         if climbed < -self.slide_m {
-            return Some(End::Fell(format!("slid {:.2} m down the slope", -climbed)));
+            return Some(End::Fell(format!("slid {:.2} m back down the surface", -climbed)));
         }
         None
     }

@@ -73,6 +73,27 @@ pub enum RunError {
         /// The largest reading.
         needed: f64,
     },
+    /// `slope_deg` set to something else than the terrain's first segment.
+    #[error(
+        "slope_deg = {slope_deg} conflicts with the terrain's first segment ({first_deg}°): with [terrain] \
+         the robot starts on its first segment; remove slope_deg"
+    )]
+    SlopeConflictsWithTerrain {
+        /// `slope_deg` (deg).
+        slope_deg: f64,
+        /// `terrain.segments[0][0]` (deg).
+        first_deg: f64,
+    },
+    /// An estimator mode that needs the plant's true state where the controller has only the
+    /// sensor frames (`wair-cli control`).
+    #[error(
+        "estimator = \"{estimator}\" needs the plant's state; behind `wair-cli control` the controller has \
+         the sensor frames only (estimator = \"kf\")"
+    )]
+    NeedsSensorEstimator {
+        /// The configured `estimator`.
+        estimator: &'static str,
+    },
     /// White noise on the true state with an estimator that does not use the true state.
     #[error(
         "plant.noise (white noise on the true state) applies to estimator = \"truth\" only; with \
@@ -124,14 +145,21 @@ pub enum RunError {
         /// What happened.
         what: &'static str,
     },
+    /// A bug: state went missing or an internal encoding failed.
+    #[error("internal error: {0}")]
+    Internal(String),
+    /// The link to a controller in another process failed ([`crate::remote`]).
+    #[error("controller link: {0}")]
+    Link(#[from] crate::remote::LinkError),
     /// Writing the log failed.
     #[error("log: {0}")]
     Log(#[from] wairlog::Error),
     /// Writing the summary failed (the error names the path).
     #[error("summary: {0}")]
     Summary(#[from] outfile::Error),
-    /// A summary number came out NaN or infinite; the summary is not written with it.
-    #[error("summary: {0}")]
+    /// A number of an output (the summary, a reply of `wair-cli control`) came out NaN or
+    /// infinite; it is not written.
+    #[error("non-finite output: {0}")]
     NonFinite(#[from] outfile::json::NonFinite),
 }
 
@@ -145,6 +173,8 @@ impl RunError {
                 | RunError::TooLarge { .. }
                 | RunError::SetAtTopLevel { .. }
                 | RunError::MpcRateNotDivisor { .. }
+                | RunError::SlopeConflictsWithTerrain { .. }
+                | RunError::NeedsSensorEstimator { .. }
                 | RunError::NoiseWithoutTruth
                 | RunError::StartupTooShort { .. }
                 | RunError::RejectsSensorFrames { .. }

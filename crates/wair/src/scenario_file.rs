@@ -116,6 +116,11 @@ fn annotations() -> Vec<(&'static str, &'static str, String)> {
             "qp_max_iter",
             format!("1 to {} (Clarabel iterations per QP)", bounds::QP_ITERATIONS_MAX),
         ),
+        (
+            "terrain",
+            "segments",
+            format!("[[angle_deg, length_m], …], at most {} segments", sim::terrain::MAX_SEGMENTS),
+        ),
     ]
 }
 
