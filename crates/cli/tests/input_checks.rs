@@ -52,6 +52,11 @@ fn negative_numbers_reach_the_range_check() {
     refused(&["sweep", "--shard", "-1/4"], &["--shard \"-1/4\"", "0 <= i < n"]);
     refused(&["simulate", "--distance", "-1"], &["distance_m = -1 is outside (0, 100]"]);
     refused(&["simulate", "--duration", "-1"], &["duration_s = -1 is outside (0, 600]"]);
+    refused(&["drive", "--slope", "-30"], &["slope_deg = -30 is outside [0, 180]"]);
+    refused(&["drive", "--duration", "-1"], &["duration_s = -1 is outside (0, 600]"]);
+    // a leading '-' reaches the terrain's own check (a downhill first segment is a terrain)
+    refused(&["simulate", "--terrain", "-10:abc"], &["--terrain segment 0 length_m `abc`"]);
+    refused(&["simulate", "--terrain", "0:0.5,175:1"], &["terrain", "`angle_deg` = 175"]);
 }
 
 #[test]
@@ -69,10 +74,21 @@ fn toml_type_and_overflow_errors_name_file_field_and_line() {
     ];
     for (name, text, at, says) in cases {
         let p = toml_file(name, text);
-        for cmd in [&["simulate", "--config", s(&p)][..], &["config", "--check", s(&p)]] {
+        for cmd in [
+            &["simulate", "--config", s(&p)][..],
+            &["config", "--check", s(&p)],
+            &["control", "--config", s(&p)],
+        ] {
             refused(cmd, &[&format!("{}{at}", s(&p)), says]);
         }
     }
+}
+
+/// `wair-cli control` refuses the modes that need the plant's state, as bad input.
+#[test]
+fn control_refuses_an_estimator_without_sensors() {
+    let p = toml_file("truth.toml", "estimator = \"truth\"\n");
+    refused(&["control", "--config", s(&p)], &["estimator = \"truth\" needs the plant's state"]);
 }
 
 #[test]
