@@ -6,7 +6,7 @@
 //! log is finished as interrupted and the exit code is 1, as for `simulate`. EOF on stdin ends
 //! the session cleanly (log finished, exit 0). Replies are flushed whenever no further input is
 //! waiting, so a lockstep client gets each reply at once and a replayed file streams.
-use crate::InputError;
+use crate::config::run_error;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::{BufRead, Write};
@@ -52,14 +52,10 @@ const REPORT_FIRST: u64 = 20;
 /// Loads the scenario of `--config` (or the default) and validates it.
 pub fn load_scenario(path: Option<&PathBuf>) -> Result<Scenario> {
     let s = match path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| InputError(format!("--config {}: {e}", p.display())))?;
-            Scenario::from_toml(&text).map_err(|e| InputError(format!("{}: {e}", p.display())))?
-        }
+        Some(p) => crate::config::load(p)?,
         None => Scenario::default(),
     };
-    s.validate().map_err(|e| InputError(e.to_string()))?;
+    s.validate().map_err(run_error)?;
     Ok(s)
 }
 
@@ -94,10 +90,10 @@ fn spawn_reader(tx: Sender<Input>) {
 pub fn run(a: ControlArgs) -> Result<()> {
     let sc = load_scenario(a.config.as_ref())?;
     let timing = if a.realtime { Timing::Realtime } else { Timing::of(&sc) };
-    let mut session = ControlSession::new(&sc, timing).map_err(|e| InputError(e.to_string()))?;
+    let mut session = ControlSession::new(&sc, timing).map_err(run_error)?;
     if let Some(p) = &a.log {
-        let w =
-            wairlog::LogWriter::create(p).map_err(|e| InputError(format!("--log {}: {e}", p.display())))?;
+        // an unwritable path is a run-time failure naming it (exit code 1), as for `simulate`
+        let w = wairlog::LogWriter::create(p).with_context(|| format!("--log {}", p.display()))?;
         session.set_log(w);
     }
     let hello = session.hello();

@@ -5,8 +5,8 @@
 //!
 //! In the default lockstep timing the summary equals `simulate`'s bit for bit (timing fields
 //! aside): the test of the process boundary, and its throughput measurement.
+use crate::config::run_error;
 use crate::control::load_scenario;
-use crate::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
@@ -22,18 +22,18 @@ pub struct DriveArgs {
     #[arg(long)]
     config: Option<PathBuf>,
     /// Slope angle θ (deg), overriding the config.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     slope: Option<f64>,
-    /// Time cap (s), overriding the config.
-    #[arg(long)]
+    /// Time cap (s), at most 600, overriding the config.
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Plant-side MCAP log path (default `wair-<slope>deg.mcap`).
+    /// Plant-side MCAP log path (default `wair-<slope>deg.mcap`); `-` streams it to stdout.
     #[arg(long)]
     log: Option<PathBuf>,
     /// Write no plant-side MCAP log.
     #[arg(long)]
     no_log: bool,
-    /// Summary JSON path (default `wair-<slope>deg.summary.json`).
+    /// Summary JSON path (default `wair-<slope>deg.summary.json`); `-` prints it on stdout.
     #[arg(long)]
     summary: Option<PathBuf>,
     /// Print only the summary table.
@@ -63,7 +63,9 @@ pub fn run(a: DriveArgs) -> Result<()> {
     if a.summary.is_some() {
         s.output.summary = a.summary.clone();
     }
-    s.validate().map_err(|e| InputError(e.to_string()))?;
+    s.validate().map_err(run_error)?;
+    // the log or the summary on stdout: the table goes to stderr
+    let table_out = crate::simulate::table_output(&s)?;
     // The default controller reads the same scenario: the file given, or the effective one.
     let mut scratch = None;
     let mut cmd = if a.controller.is_empty() {
@@ -111,13 +113,18 @@ pub fn run(a: DriveArgs) -> Result<()> {
     if let Some(p) = scratch {
         let _ = std::fs::remove_file(p);
     }
-    let out = out?;
-    println!("WAIR closed loop through `wair-cli control` — {}° slope, {}", s.slope_deg, s.gait.name());
-    print!("{}", out.summary.table());
+    let out = out.map_err(run_error)?;
+    let mut text = format!(
+        "WAIR closed loop through `wair-cli control` — {}° slope, {}\n",
+        s.slope_deg,
+        s.gait.as_str()
+    );
+    text.push_str(&out.summary.table());
     if let Some(p) = &out.log {
-        println!("  log                    {}", p.display());
+        text.push_str(&format!("  log                    {}\n", crate::simulate::shown(p)));
     }
-    println!("  summary                {}", s.summary_path().display());
+    text.push_str(&format!("  summary                {}\n", crate::simulate::shown(&s.summary_path())));
+    table_out(&text)?;
     if !status.success() && out.summary.end != "interrupted" {
         anyhow::bail!("the controller exited with {status}");
     }

@@ -91,11 +91,7 @@ impl ControlSession {
     pub fn new(sc: &Scenario, timing: Timing) -> Result<Self, RunError> {
         sc.validate()?;
         if sc.estimator != crate::Estimator::Kf {
-            return Err(RunError::Config(format!(
-                "estimator = \"{}\" needs the plant's state; behind `wair-cli control` the controller has the \
-                 sensor frames only (estimator = \"kf\")",
-                sc.estimator.name()
-            )));
+            return Err(RunError::NeedsSensorEstimator { estimator: sc.estimator.name() });
         }
         let pc = sc.plant_config();
         let params = pc.params();
@@ -529,8 +525,11 @@ fn onboard_error(e: &OnboardError) -> LineError {
 }
 
 fn encode(reply: &Reply, out: &mut String) -> Result<(), RunError> {
-    let text =
-        serde_json::to_string(reply).map_err(|e| RunError::Internal(format!("encoding a reply: {e}")))?;
+    // a NaN or infinite number is an error naming its field, never `null` on the wire
+    let text = outfile::json::to_string(reply).map_err(|e| match e {
+        outfile::json::Error::NonFinite(n) => RunError::NonFinite(n),
+        outfile::json::Error::Encode(e) => RunError::Internal(format!("encoding a reply: {e}")),
+    })?;
     out.push_str(&text);
     Ok(())
 }
