@@ -67,9 +67,10 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 }
 
 fn input(e: wair::RunError) -> anyhow::Error {
-    match e {
-        wair::RunError::Config(_) => InputError(e.to_string()).into(),
-        other => other.into(),
+    if e.is_input() {
+        InputError(e.to_string()).into()
+    } else {
+        e.into()
     }
 }
 

@@ -146,7 +146,7 @@ pub struct RunResult {
 }
 
 fn cfg(msg: String) -> RunError {
-    RunError::Config(msg)
+    RunError::Campaign(msg)
 }
 
 fn fnv1a(text: &str) -> String {
@@ -277,7 +277,7 @@ impl Campaign {
         let text = std::fs::read_to_string(path)
             .map_err(|e| cfg(format!("campaign spec {}: {e}", path.display())))?;
         Self::parse(&text).map_err(|e| match e {
-            RunError::Config(m) => cfg(format!("{}: {m}", path.display())),
+            RunError::Campaign(m) => cfg(format!("{}: {m}", path.display())),
             other => other,
         })
     }
@@ -305,7 +305,8 @@ impl Dir {
     /// Creates `runs/`, `work/` (and `logs/` if asked) and writes the spec, refusing a directory
     /// that holds another spec.
     pub fn prepare(&self, c: &Campaign) -> Result<(), RunError> {
-        let io = |p: &Path, e: std::io::Error| RunError::Summary { path: p.to_path_buf(), source: e };
+        let io =
+            |p: &Path, e: std::io::Error| RunError::Summary(outfile::Error::io(p, outfile::Op::Create, e));
         for sub in ["runs", "work"].into_iter().chain(c.spec.log.then_some("logs")) {
             let p = self.0.join(sub);
             std::fs::create_dir_all(&p).map_err(|e| io(&p, e))?;
@@ -341,7 +342,8 @@ impl Dir {
     pub fn write(&self, r: &RunResult) -> Result<(), RunError> {
         let p = self.record_path(&r.id);
         let text = serde_json::to_string_pretty(r).map_err(|e| cfg(e.to_string()))? + "\n";
-        write_atomic(&p, &text).map_err(|e| RunError::Summary { path: p.clone(), source: e })?;
+        write_atomic(&p, &text)
+            .map_err(|e| RunError::Summary(outfile::Error::io(&p, outfile::Op::Write, e)))?;
         let _ = std::fs::remove_file(self.0.join("work").join(format!("{}.summary.json", r.id)));
         Ok(())
     }
@@ -677,9 +679,10 @@ impl Table {
             let p = stem.with_extension(ext);
             if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(d)
-                    .map_err(|e| RunError::Summary { path: d.to_path_buf(), source: e })?;
+                    .map_err(|e| RunError::Summary(outfile::Error::io(d, outfile::Op::Create, e)))?;
             }
-            write_atomic(&p, &text).map_err(|e| RunError::Summary { path: p.clone(), source: e })?;
+            write_atomic(&p, &text)
+                .map_err(|e| RunError::Summary(outfile::Error::io(&p, outfile::Op::Write, e)))?;
             out.push(p);
         }
         Ok(out)

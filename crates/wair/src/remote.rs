@@ -11,7 +11,7 @@
 //! [`sim::EstimateErrors`], [`Summary`]); in the default lockstep timing it equals
 //! `simulate`'s bit for bit (timing fields aside). The plant-side log has the plant's truth
 //! (series, scene, `/estimate`) but no `/mpc` or `/plan`: those are in the controller's log.
-use crate::closed_loop::{check_writable, write_summary, End, FallRule, RunHooks, RunOutput};
+use crate::closed_loop::{write_summary, End, FallRule, RunHooks, RunOutput};
 use crate::protocol::{
     self, ClientHello, EstimateDiag, FrameLine, LineError, Reply, Status, PROTOCOL_VERSION,
 };
@@ -136,14 +136,11 @@ pub fn run<R: BufRead, W: Write>(
 ) -> Result<RunOutput, RunError> {
     scenario.validate()?;
     if !scenario.disturbances.is_nominal() {
-        return Err(RunError::Config(
-            "disturbances: `drive` does not apply [disturbances] (pushes, model error, faults) yet; \
-             run the scenario with `simulate` or `campaign`"
-                .into(),
-        ));
+        return Err(RunError::DisturbancesNotRemote);
     }
     let summary_path = scenario.summary_path();
-    check_writable(&summary_path)?;
+    // fail early on an unwritable summary path, before any simulation time is spent
+    outfile::check(&summary_path)?;
     let writer_log = match scenario.mcap_path() {
         Some(p) => Some(LogWriter::create_with(
             &p,
