@@ -6,7 +6,7 @@ use clap::builder::PossibleValue;
 use clap::ValueEnum;
 use colloc::Formulation;
 use std::path::Path;
-use wair::{bounds, GaitKind};
+use wair::{bounds, Estimator, GaitKind};
 
 /// `--gait`: the names of [`GaitKind::as_str`] (`walking-trot` accepted too).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +31,24 @@ impl ValueEnum for GaitArg {
         let name = self.0.as_str();
         let v = PossibleValue::new(name);
         Some(if name.contains('_') { v.alias(name.replace('_', "-")) } else { v })
+    }
+}
+
+/// `--estimator`: what the controller knows — `kf` (the onboard estimator on the sensor frames,
+/// the default), `truth` (the plant's true state and slope, the comparison mode) or `shadow`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EstimatorArg(pub Estimator);
+
+const ESTIMATORS: [EstimatorArg; 3] =
+    [EstimatorArg(Estimator::Kf), EstimatorArg(Estimator::Truth), EstimatorArg(Estimator::Shadow)];
+
+impl ValueEnum for EstimatorArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &ESTIMATORS
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()))
     }
 }
 

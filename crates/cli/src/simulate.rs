@@ -46,6 +46,11 @@ pub struct ScenarioFlags {
     /// Thrusters off.
     #[arg(long)]
     no_thrust: bool,
+    /// What the controller knows: kf (the onboard estimator on the IMU and encoder frames, the
+    /// default), truth (the plant's true state and slope: the comparison mode) or shadow (truth
+    /// controls, the estimator is scored beside it).
+    #[arg(long)]
+    estimator: Option<args::EstimatorArg>,
     /// Seed, 0 to 2^63 - 1.
     #[arg(long, allow_negative_numbers = true, value_parser = args::seed)]
     seed: Option<u64>,
@@ -106,6 +111,9 @@ impl ScenarioFlags {
         }
         if self.no_thrust {
             s.thrust = false;
+        }
+        if let Some(e) = self.estimator {
+            s.estimator = e.0;
         }
         if self.no_delay {
             s.delay = false;

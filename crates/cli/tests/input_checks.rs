@@ -91,6 +91,33 @@ fn control_refuses_an_estimator_without_sensors() {
     refused(&["control", "--config", s(&p)], &["estimator = \"truth\" needs the plant's state"]);
 }
 
+/// `--estimator` picks what the controller knows (the summary says which ran); an unknown name
+/// is refused, listing the valid ones.
+#[test]
+fn estimator_flag_selects_the_mode() {
+    let d = toml_file("x", "").parent().unwrap().to_path_buf();
+    for mode in ["truth", "kf"] {
+        let summary = d.join(format!("est-{mode}.summary.json"));
+        let o = wair(&[
+            "simulate",
+            "--quiet",
+            "--no-log",
+            "--distance",
+            "0.02",
+            "--estimator",
+            mode,
+            "--summary",
+            s(&summary),
+        ]);
+        assert!(o.status.success(), "--estimator {mode}: {}", stderr(&o));
+        let text = std::fs::read_to_string(&summary).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["estimator"], mode);
+        assert_eq!(v["velocity_rmse_mps"].is_null(), mode == "truth", "{mode}: {}", v["velocity_rmse_mps"]);
+    }
+    refused(&["simulate", "--estimator", "oracle"], &["oracle", "kf", "truth", "shadow"]);
+}
+
 #[test]
 fn sizes_are_refused_above_their_bound_and_accepted_at_it() {
     // the horizon: a torso plan at 129 knots runs; 130 and more are refused with the bound
