@@ -1,9 +1,11 @@
-//! `wair-cli`: the command line of wair — simulate, sweep, control, drive, plan, model, report.
+//! `wair-cli`: the command line of wair — simulate, sweep, campaign, control, drive, plan, model,
+//! report.
 //!
 //! Exit codes: 0 success, 1 a run that failed at run time (solver, I/O: a full disk, a closed
 //! pipe, an unwritable output path), 2 bad input (config, flags, JSON), reported with the name of
 //! the offending field or path. Output paths follow [`outfile`]'s policy.
 mod args;
+mod campaign;
 mod config;
 mod control;
 mod drive;
@@ -29,6 +31,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run closed-loop climbs over several slopes in parallel; table as stdout, CSV and JSON.
     Sweep(simulate::SweepArgs),
+    /// Run a campaign (slopes × cases × variants × seeds from a spec), resumable and shardable;
+    /// `campaign merge DIR… --out TABLE` tabulates success rates.
+    Campaign(campaign::CampaignArgs),
     /// Run wair's onboard controller and MPC behind newline-delimited JSON on stdin/stdout, for
     /// another simulator or a robot bridge (protocol: README, docs/protocol/).
     Control(control::ControlArgs),
@@ -56,6 +61,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(a),
         Command::Sweep(a) => simulate::sweep(a),
+        Command::Campaign(a) => campaign::run(a),
         Command::Control(a) => control::run(a),
         Command::Drive(a) => drive::run(a),
         Command::Plan(a) => plan::run(a),

@@ -12,6 +12,7 @@
 //! started from the estimate; the controller acts on the active plan; the plant steps; the
 //! metrics and the log take the plant's truth.
 use crate::controller::Controller;
+use crate::faults::{PlanTiming, Robustness, World};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::stepper::{Stepper, Timing};
@@ -66,7 +67,8 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         )?),
         None => None,
     };
-    let plant = Plant::with_terrain(scenario.plant_config(), scenario.terrain()?)?;
+    let plant =
+        Plant::with_model(scenario.plant_config(), scenario.terrain()?, &scenario.disturbances.model)?;
     let mut recorder = writer.map(|w| Recorder::new(w, &plant, scenario.mu));
     if let Some(r) = recorder.as_mut() {
         r.set_config(serde_json::to_string(scenario).unwrap_or_default());
@@ -117,16 +119,20 @@ fn simulate(
     hooks: &RunHooks,
 ) -> Result<(Summary, End), RunError> {
     let wall = Instant::now();
-    let params = *plant.params();
-    let mut stepper = Stepper::new(sc, &params, plant.slope(), Timing::of(sc))?;
+    // the controller's model is the nominal one, whatever [disturbances.model] does to the plant
+    let params = sc.nominal_params();
+    let plan_timing = PlanTiming::new(&sc.disturbances.timing, sc.seed, plant.dt());
+    let mut stepper = Stepper::new(sc, &params, plant.slope(), Timing::of(sc))?.with_plan_timing(plan_timing);
     let mut ctl = Controller::new(sc, &plant)?;
     let dt = plant.dt();
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
-    let mut metrics = Metrics::new(sc.mu, 3);
+    let mut metrics =
+        Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
     let mut steps: u64 = 0;
     let start = *plant.measurement();
     let fall = FallRule::new(sc);
+    let mut world = World::new(&sc.disturbances, sc.seed)?;
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
     let input0 = ctl.start(&mut plant)?;
@@ -145,7 +151,8 @@ fn simulate(
             r.mpc(t_tick, stepper.plan())?;
         }
         let planned_stance = ctl.act(&plant, stepper.active(), &params, sc.thrust, &mut input)?;
-        plant.step(&input)?;
+        let applied = world.actuate(&mut plant, &input, &mut ctl);
+        plant.step(&applied)?;
         steps += 1;
         let meas = plant.measurement();
         metrics.update(meas, plant.applied(), planned_stance);
@@ -177,6 +184,7 @@ fn simulate(
         }
     };
     // A solve still in flight when the run ends is joined and dropped.
+    let robustness = Robustness::record(sc, &plant, &world, stepper.plan_timing(), &ctl);
     let (mut stats, init_ms) = stepper.finish();
     metrics.finish();
     let record = RunRecord {
@@ -190,6 +198,7 @@ fn simulate(
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
         end: &end,
+        robustness,
     };
     Ok((Summary::assemble(record), end))
 }

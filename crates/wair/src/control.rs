@@ -100,6 +100,8 @@ impl ControlSession {
             leg_control: sc.leg_control,
             foot_radius: pc.foot_radius,
             thrust: sc.thrust,
+            mu_plan: sc.mu_plan,
+            adaptation: sc.adaptation,
             ..OnboardSettings::default()
         };
         let onboard = Onboard::new(settings, &params)?;
@@ -346,7 +348,7 @@ impl ControlSession {
     /// A frame that passed the protocol's checks.
     fn frame(&mut self, frame: &SensorFrame) -> Result<Reply, RunError> {
         if self.phase == Phase::Calibrating && frame.t > -0.5 * self.dt && self.onboard.estimate().ready {
-            let input = MpcInput::from_estimate(self.onboard.estimate());
+            let input = MpcInput::from_onboard(&self.onboard, self.scenario.thrust);
             self.stepper.start(frame.t, &input)?;
             self.phase = Phase::Running;
             self.write_plan(frame.t)?;
@@ -389,8 +391,8 @@ impl ControlSession {
     /// Released: observe → the MPC's step → act, as the closed loop.
     fn run(&mut self, frame: &SensorFrame) -> Result<Reply, RunError> {
         let observed = self.onboard.observe(frame, self.stepper.active());
-        let onboard = &self.onboard;
-        let activated = self.stepper.step(frame.t, || Ok(MpcInput::from_estimate(onboard.estimate())))?;
+        let (onboard, thrust) = (&self.onboard, self.scenario.thrust);
+        let activated = self.stepper.step(frame.t, || Ok(MpcInput::from_onboard(onboard, thrust)))?;
         let step = self.onboard.act(self.stepper.active());
         self.last = step.command;
         let plan = match activated {

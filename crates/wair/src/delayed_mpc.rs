@@ -23,13 +23,35 @@ pub struct MpcInput {
     pub normals: Option<[nalgebra::Vector3<f64>; hrom::N_LEGS]>,
     /// Each foot's own ground (point, normal) where it is not the plane; `None`: keep the last.
     pub grounds: Option<[colloc::FootGround; hrom::N_LEGS]>,
+    /// μ_plan to plan with (the controller's friction adaptation); `None`: keep the last.
+    pub mu: Option<f64>,
+    /// T_max to plan with (a thrust fault the controller knows of); `None`: keep the last.
+    pub thrust_max: Option<f64>,
 }
 
 impl MpcInput {
     /// The onboard estimator's output as the MPC's input: the estimate, the estimated slope and
     /// the ground under each foot.
     pub fn from_estimate(e: &onboard::Estimate) -> Self {
-        Self { x: e.x, slope: Some(e.slope), normals: Some(e.foot_normals), grounds: Some(e.foot_grounds) }
+        Self {
+            x: e.x,
+            slope: Some(e.slope),
+            normals: Some(e.foot_normals),
+            grounds: Some(e.foot_grounds),
+            mu: None,
+            thrust_max: None,
+        }
+    }
+
+    /// The onboard controller's input for the MPC: [`Self::from_estimate`] plus the controller's
+    /// answers ([`onboard::adapt`]): the adapted μ_plan and, with thrusters (`thrust`), the
+    /// planner's T_max.
+    pub fn from_onboard(o: &onboard::Onboard, thrust: bool) -> Self {
+        Self {
+            mu: Some(o.planner_mu()),
+            thrust_max: thrust.then(|| o.planner_thrust_max()),
+            ..Self::from_estimate(o.estimate())
+        }
     }
 }
 
@@ -82,6 +104,12 @@ impl DelayedMpc {
                     }
                     if let Some(g) = &job.input.grounds {
                         mpc.set_foot_grounds(g)?;
+                    }
+                    if let Some(mu) = job.input.mu {
+                        mpc.set_mu(mu)?;
+                    }
+                    if let Some(t) = job.input.thrust_max {
+                        mpc.set_thrust_max(t)?;
                     }
                     let plan = mpc.tick(job.t, &job.input.x)?;
                     let mut slot = out.lock().unwrap_or_else(|p| p.into_inner());

@@ -94,6 +94,17 @@ pub enum RunError {
         /// The configured `estimator`.
         estimator: &'static str,
     },
+    /// A campaign spec rejected (`crates/wair/src/campaign.rs`); the message names the field
+    /// (`grid[1].cases`, `case "x" (variant "on", 45°): …`).
+    #[error("{0}")]
+    Campaign(String),
+    /// `[disturbances]` with the plant driven through a pipe (`wair-cli drive`), which does not
+    /// apply them.
+    #[error(
+        "disturbances: `drive` does not apply [disturbances] (pushes, model error, faults) yet; run \
+         the scenario with `simulate` or `campaign`"
+    )]
+    DisturbancesNotRemote,
     /// White noise on the true state with an estimator that does not use the true state.
     #[error(
         "plant.noise (white noise on the true state) applies to estimator = \"truth\" only; with \
@@ -176,6 +187,8 @@ impl RunError {
                 | RunError::SlopeConflictsWithTerrain { .. }
                 | RunError::NeedsSensorEstimator { .. }
                 | RunError::NoiseWithoutTruth
+                | RunError::Campaign(_)
+                | RunError::DisturbancesNotRemote
                 | RunError::StartupTooShort { .. }
                 | RunError::RejectsSensorFrames { .. }
                 | RunError::Section { .. }

@@ -19,11 +19,13 @@
 //! # Ok::<(), wair::RunError>(())
 //! ```
 pub mod bounds;
+pub mod campaign;
 pub mod closed_loop;
 pub mod control;
 mod controller;
 pub mod delayed_mpc;
 pub mod error;
+pub mod faults;
 pub mod protocol;
 pub mod recorder;
 pub mod remote;
@@ -34,5 +36,6 @@ pub mod summary;
 
 pub use closed_loop::{run, RunHooks, RunOutput};
 pub use error::{Range, RunError, SectionError, TomlError};
+pub use faults::Robustness;
 pub use scenario::{Estimator, GaitKind, OutputConfig, Scenario};
 pub use summary::Summary;

@@ -135,6 +135,9 @@ pub fn run<R: BufRead, W: Write>(
     hooks: &RunHooks,
 ) -> Result<RunOutput, RunError> {
     scenario.validate()?;
+    if !scenario.disturbances.is_nominal() {
+        return Err(RunError::DisturbancesNotRemote);
+    }
     let summary_path = scenario.summary_path();
     // fail early on an unwritable summary path, before any simulation time is spent
     outfile::check(&summary_path)?;
@@ -324,6 +327,18 @@ fn simulate<R: BufRead, W: Write>(
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
         end: &end,
+        // the controller is in the other process: its answers are not seen from here
+        robustness: crate::faults::Robustness {
+            true_mass_kg: plant.total_mass(),
+            mu_plan_final: sc.mu_plan,
+            mu_plan_lowest: sc.mu_plan,
+            thrust_max_plan_final: if sc.thrust {
+                sc.mpc_settings(&sc.nominal_params()).problem.thrust_max
+            } else {
+                0.0
+            },
+            ..Default::default()
+        },
     };
     Ok((Summary::assemble(record), end))
 }

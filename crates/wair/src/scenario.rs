@@ -11,7 +11,7 @@ use crate::error::{Range, RunError, SectionError};
 use colloc::{GaitSchedule, MpcSettings};
 use onboard::{EstimatorSettings, LegControllerConfig};
 use serde::{Deserialize, Serialize};
-use sim::{PlantConfig, Robot, SensorConfig, Terrain, TerrainConfig};
+use sim::{DisturbanceConfig, PlantConfig, Robot, SensorConfig, Terrain, TerrainConfig};
 use std::path::PathBuf;
 
 /// Gait of the scenario.
@@ -177,6 +177,12 @@ pub struct Scenario {
     /// infinite slope of `slope_deg`. With segments, `slope_deg` is the first segment's angle and
     /// `distance_m` is measured along the surface.
     pub terrain: TerrainConfig,
+    /// Disturbances and faults of the simulated world (pushes, model error, a friction patch,
+    /// thrust, motors, MPC timing; [`sim::disturbance`]). Empty (default): none.
+    pub disturbances: DisturbanceConfig,
+    /// The controller's answers (`kf` mode): friction adaptation, thrust-fault limit
+    /// ([`onboard::adapt`]).
+    pub adaptation: onboard::AdaptSettings,
 }
 
 impl Default for Scenario {
@@ -206,6 +212,8 @@ impl Default for Scenario {
             sensors: SensorConfig::default(),
             estimation: EstimatorSettings::default(),
             terrain: TerrainConfig::default(),
+            disturbances: DisturbanceConfig::default(),
+            adaptation: onboard::AdaptSettings::default(),
         }
     }
 }
@@ -221,6 +229,18 @@ fn default_mpc() -> MpcSettings {
     let mut m = MpcSettings::default();
     m.problem.grf_max = GRF_MAX_N;
     m
+}
+
+/// Recursively replaces the entries of `base` by those of `top` (tables merge, values replace).
+pub(crate) fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
 }
 
 /// Range of [`Scenario::slope_deg`] (deg).
@@ -322,11 +342,21 @@ impl Scenario {
 
     /// The terrain: the configured profile, or the infinite slope of `slope_deg`.
     pub fn terrain(&self) -> Result<Terrain, RunError> {
-        if self.terrain.segments.is_empty() {
-            Ok(Terrain::single(self.slope_deg))
+        let t = if self.terrain.segments.is_empty() {
+            Terrain::single(self.slope_deg)
         } else {
-            Ok(Terrain::from_segments(&self.terrain.segments)?)
+            Terrain::from_segments(&self.terrain.segments)?
+        };
+        match &self.disturbances.friction_patch {
+            Some(p) => Ok(t.with_friction_patch(p.start_m, p.length_m, p.mu)?),
+            None => Ok(t),
         }
+    }
+
+    /// The parameters the controller (estimator, legs, MPC) is built from: the nominal robot
+    /// of [`Self::plant_config`], whatever `[disturbances.model]` does to the plant.
+    pub fn nominal_params(&self) -> hrom::Params {
+        self.plant_config().params()
     }
 
     /// Physics steps per MPC period.
@@ -456,6 +486,8 @@ impl Scenario {
         self.leg_control.validate().map_err(|e| section("leg_control", e.into()))?;
         self.sensors.validate().map_err(|e| section("sensors", e.into()))?;
         self.estimation.validate().map_err(|e| section("estimation", e.into()))?;
+        self.disturbances.validate().map_err(|e| section("disturbances", e.into()))?;
+        self.adaptation.validate().map_err(|e| section("adaptation", e.into()))?;
         if self.estimator != Estimator::Truth && self.plant.noise.is_active() {
             return Err(RunError::NoiseWithoutTruth);
         }

@@ -17,8 +17,11 @@
 //! plan computed at tick k is activated at tick k+1, one MPC period later in sensor time, on any
 //! machine), [`Timing::Immediate`] (no delay: solved and activated within the tick) or
 //! [`Timing::Realtime`] (a robot: activated at the first step after the solve finishes; a tick
-//! whose predecessor is still solving is skipped and counted).
+//! whose predecessor is still solving is skipped and counted). A faulty MPC computer
+//! ([`sim::TimingFault`]: extra delay, jitter, dropped ticks; `Stepper::with_plan_timing`)
+//! holds collected plans back or loses them on top of that.
 use crate::delayed_mpc::{copy_plan, DelayedMpc, MpcInput};
+use crate::faults::PlanTiming;
 use crate::scenario::Scenario;
 use crate::summary::TickStats;
 use crate::RunError;
@@ -65,6 +68,8 @@ pub struct Stepper {
     stats: TickStats,
     init_ms: f64,
     skipped: u64,
+    faults: Option<PlanTiming>,
+    steps: u64,
 }
 
 impl Stepper {
@@ -98,7 +103,21 @@ impl Stepper {
             stats: TickStats::default(),
             init_ms: 0.0,
             skipped: 0,
+            faults: None,
+            steps: 0,
         })
+    }
+
+    /// The MPC computer's timing faults of the simulated world: each collected plan passes
+    /// through `timing` ([`PlanTiming::arrive`]) and reaches the legs when it is due.
+    pub(crate) fn with_plan_timing(mut self, timing: PlanTiming) -> Self {
+        self.faults = Some(timing);
+        self
+    }
+
+    /// The timing faults, if any ([`Self::with_plan_timing`]).
+    pub(crate) fn plan_timing(&self) -> Option<&PlanTiming> {
+        self.faults.as_ref()
     }
 
     /// The initialisation solve at time `t` (s) from `input` (the estimate and, if known, the
@@ -126,14 +145,29 @@ impl Stepper {
         if tick {
             self.next_tick += 1;
         }
+        let now = self.steps;
+        self.steps += 1;
+        let mut activated = self.mpc_step(t, tick, now, estimate)?;
+        if let Some(pt) = self.faults.as_mut() {
+            if let Some((plan, slope, t_tick)) = pt.due(now) {
+                copy_plan(&mut self.plan, plan);
+                self.load(slope)?;
+                activated = Some(t_tick);
+            }
+        }
+        Ok(activated)
+    }
+
+    /// [`Self::step`] without the timing faults' queue: `now` is the step's index.
+    fn mpc_step<F>(&mut self, t: f64, tick: bool, now: u64, estimate: F) -> Result<Option<f64>, RunError>
+    where
+        F: FnOnce() -> Result<MpcInput, RunError>,
+    {
         match self.timing {
             Timing::Lockstep if tick => {
                 let input = estimate()?;
                 let activated = match self.mpc.collect()? {
-                    Some(t_tick) => {
-                        self.activate(input.slope, true)?;
-                        Some(t_tick)
-                    }
+                    Some(t_tick) => self.arrive(input.slope, now, t_tick)?,
                     None => None,
                 };
                 self.mpc.submit(t, &input)?;
@@ -142,8 +176,7 @@ impl Stepper {
             Timing::Immediate if tick => {
                 let input = estimate()?;
                 self.mpc.solve(t, &input)?;
-                self.activate(input.slope, true)?;
-                Ok(Some(t))
+                self.arrive(input.slope, now, t)
             }
             Timing::Realtime => {
                 let mut input = None;
@@ -157,8 +190,7 @@ impl Stepper {
                 let mut activated = None;
                 if let Some(t_tick) = self.mpc.try_collect()? {
                     let slope = get()?.slope;
-                    self.activate(slope, true)?;
-                    activated = Some(t_tick);
+                    activated = self.arrive(slope, now, t_tick)?;
                 }
                 if tick {
                     if self.mpc.pending() {
@@ -184,9 +216,33 @@ impl Stepper {
             }
             copy_plan(&mut self.plan, &plan);
         }
+        self.load(slope.unwrap_or(self.fallback_slope))
+    }
+
+    /// A plan collected at step `now` from the tick at `t_tick` (s): counted, then activated
+    /// unless the timing faults hold it back or lose it. Returns `t_tick` if activated.
+    fn arrive(&mut self, slope: Option<f64>, now: u64, t_tick: f64) -> Result<Option<f64>, RunError> {
+        let slope = slope.unwrap_or(self.fallback_slope);
+        if let Some(pt) = self.faults.as_mut() {
+            let plan = self.mpc.plan();
+            self.stats.record(&plan);
+            if !pt.arrive(&plan, slope, now, t_tick) {
+                return Ok(None);
+            }
+            copy_plan(&mut self.plan, &plan);
+            drop(plan);
+            self.load(slope)?;
+        } else {
+            self.activate(Some(slope), true)?;
+        }
+        Ok(Some(t_tick))
+    }
+
+    /// Loads [`Self::plan`] into the active plan, planned on `slope` (rad).
+    fn load(&mut self, slope: f64) -> Result<(), RunError> {
         let p = &self.plan;
         let knots = Knots { t: &p.t, x: &p.x, xdot: &p.xdot, u: &p.u, stance: &p.stance };
-        self.active.load(&knots, self.schedule, slope.unwrap_or(self.fallback_slope))?;
+        self.active.load(&knots, self.schedule, slope)?;
         Ok(())
     }
 
