@@ -70,7 +70,8 @@ pub struct KfSettings {
     /// (feet in contact move at < 0.022 m/s, 99th percentile, measured; at 135° 0.08 lets the
     /// robot fall in five seeds of six, 0.05 slips 15 mm in one of six, 0.04 ≤ 5.6 mm in all when
     /// it was chosen; since the ground is fitted per foot and the heading transported, 0.04 gives
-    /// 3.1–8.9 mm at 135° over seeds 0–5, every run climbing 2 m).
+    /// 3.1–6.1 mm at 135° over seeds 0–5 with the friction adaptation on, 3.1–8.9 mm without it,
+    /// every run climbing 2 m).
     pub contact_speed: f64,
 }
 
