@@ -113,7 +113,8 @@ fn climbs_the_papers_slopes() {
 }
 
 /// A vertical wall and an overhang with the estimator started from θ̂ = 0: 2 m, slip ≤ 1 cm
-/// (measured 2.53 / 2.55 mm), the slope found to within 1° (measured 0.06° / 0.23°), thrust
+/// (measured 2.54 / 2.83 mm), the slope found to within 1° (measured 0.10° / 0.45° max after
+/// 1 s), thrust
 /// carrying most of the weight on the wall and more than all of it on the overhang.
 #[test]
 fn climbs_a_wall_and_an_overhang() {
