@@ -19,6 +19,7 @@ use crate::stepper::{Stepper, Timing};
 use crate::summary::{RunRecord, Summary};
 use crate::RunError;
 use sim::{Metrics, Plant, PlantInput};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use wairlog::{LogWriter, RunEnd};
@@ -74,6 +75,16 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         r.set_config(serde_json::to_string(scenario).unwrap_or_default());
     }
     let result = simulate(scenario, plant, recorder.as_mut(), hooks);
+    conclude(result, recorder, &summary_path)
+}
+
+/// The end of a run, in-process or driven over pipes: the log finished with the run's end
+/// (status `error` and the error returned if the run failed), then the summary written.
+pub(crate) fn conclude(
+    result: Result<(Summary, End), RunError>,
+    recorder: Option<Recorder>,
+    summary_path: &Path,
+) -> Result<RunOutput, RunError> {
     let (summary, end) = match result {
         Ok(v) => v,
         Err(e) => {
@@ -91,7 +102,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
         })?),
         None => None,
     };
-    write_summary(&summary_path, &summary)?;
+    write_summary(summary_path, &summary)?;
     Ok(RunOutput { summary, log })
 }
 

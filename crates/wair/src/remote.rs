@@ -11,7 +11,7 @@
 //! [`sim::EstimateErrors`], [`Summary`]); in the default lockstep timing it equals
 //! `simulate`'s bit for bit (timing fields aside). The plant-side log has the plant's truth
 //! (series, scene, `/estimate`) but no `/mpc` or `/plan`: those are in the controller's log.
-use crate::closed_loop::{write_summary, End, FallRule, RunHooks, RunOutput};
+use crate::closed_loop::{conclude, End, FallRule, RunHooks, RunOutput};
 use crate::protocol::{
     self, ClientHello, EstimateDiag, FrameLine, LineError, Reply, Status, PROTOCOL_VERSION,
 };
@@ -23,7 +23,7 @@ use sim::{EstimateErrors, Metrics, Plant, PlantInput, SensorModel};
 use std::io::{BufRead, Write};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
-use wairlog::{LogWriter, RunEnd};
+use wairlog::LogWriter;
 
 /// What went wrong on the link to the controller process.
 #[derive(Debug, thiserror::Error)]
@@ -155,25 +155,7 @@ pub fn run<R: BufRead, W: Write>(
     }
     let mut link = Link { reader, writer, line: String::new(), n: 0 };
     let result = simulate(scenario, plant, &mut link, recorder.as_mut(), hooks);
-    let (summary, end) = match result {
-        Ok(v) => v,
-        Err(e) => {
-            if let Some(r) = recorder {
-                let _ = r.finish(RunEnd::Error { msg: e.to_string() });
-            }
-            return Err(e);
-        }
-    };
-    let log = match recorder {
-        Some(r) => Some(r.finish(match &end {
-            End::Completed | End::TimeCap => RunEnd::Completed,
-            End::Fell(reason) => RunEnd::Fell { reason: reason.clone() },
-            End::Interrupted => RunEnd::Interrupted,
-        })?),
-        None => None,
-    };
-    write_summary(&summary_path, &summary)?;
-    Ok(RunOutput { summary, log })
+    conclude(result, recorder, &summary_path)
 }
 
 /// The hello exchange: ours out, the controller's back, checked against the plant.
