@@ -8,7 +8,7 @@
 //! ≈ 3 min here at the default rates.
 //!
 //! A batch's bound goes here with the batch: the sweep's slope count and parallel jobs below;
-//! a campaign grid (scenarios × slopes × seeds) bounds its product the same way.
+//! a campaign grid (slopes × cases × variants × seeds) bounds its product, [`CAMPAIGN_RUNS_MAX`].
 
 pub use colloc::bounds::{
     FULL_MPC_KNOT_INTERVALS_MAX, INTERVALS_PER_PERIOD_MAX, KNOTS_MAX, QP_ITERATIONS_MAX, SCP_ITERATIONS_MAX,
@@ -35,3 +35,12 @@ pub const JOBS_MAX: usize = 64;
 
 /// Why [`JOBS_MAX`].
 pub const JOBS_WHY: &str = "each run holds two threads and up to ≈ 380 MB of QP structures";
+
+/// Largest number of runs one campaign spec may expand to (the sum over its `[[grid]]` entries of
+/// slopes × cases × variants × seeds): ≈ 28 h on one core here at ≈ 720 runs per hour, and
+/// every expanded run holds its scenario (a few kB) in memory.
+pub const CAMPAIGN_RUNS_MAX: usize = 20_000;
+
+/// Why [`CAMPAIGN_RUNS_MAX`].
+pub const CAMPAIGN_RUNS_WHY: &str =
+    "≈ 28 h on one core here at ≈ 720 runs per hour; split a larger study into several specs";

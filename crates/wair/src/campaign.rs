@@ -205,6 +205,28 @@ impl Campaign {
                 Some(v) => v.clone(),
                 None => variants.keys().cloned().collect(),
             };
+            let max = crate::bounds::CAMPAIGN_RUNS_MAX;
+            let n = [entry.slopes.len(), entry.cases.len(), names.len()]
+                .iter()
+                .try_fold(usize::try_from(entry.seeds).unwrap_or(usize::MAX), |a, &b| a.checked_mul(b))
+                .and_then(|n| n.checked_add(runs.len()))
+                .unwrap_or(usize::MAX);
+            if n > max {
+                return Err(cfg(format!(
+                    "{}: the grid expands to {n} runs, more than the {max} a campaign may have ({})",
+                    field("seeds"),
+                    crate::bounds::CAMPAIGN_RUNS_WHY
+                )));
+            }
+            if entry.first_seed.checked_add(entry.seeds).is_none_or(|end| end - 1 > crate::bounds::SEED_MAX) {
+                return Err(cfg(format!(
+                    "{}: seeds {} + {} go beyond the largest seed {}",
+                    field("first_seed"),
+                    entry.first_seed,
+                    entry.seeds,
+                    crate::bounds::SEED_MAX
+                )));
+            }
             for c in &entry.cases {
                 if !spec.cases.contains_key(c) {
                     let known: Vec<&str> = spec.cases.keys().map(String::as_str).collect();
@@ -763,6 +785,30 @@ variants = ["on"]
         assert!(e.contains("bogus"), "{e}");
         let e = err(&format!("{SPEC}\n[[grid]]\nslopes = [45.0]\nseeds = 1\ncases = [\"push\"]\n"));
         assert!(e.contains("grid[2]") && e.contains("already in the grid"), "{e}");
+    }
+
+    /// The grid's size is bounded before anything is expanded: at the bound it parses, one run
+    /// beyond it (over all entries) and an overflowing product are refused naming the bound;
+    /// seeds beyond the largest seed are refused.
+    #[test]
+    fn grid_size_is_bounded() {
+        let max = crate::bounds::CAMPAIGN_RUNS_MAX;
+        let one = |seeds: String, extra: &str| {
+            format!("name = \"b\"\n[base]\nduration_s = 1.0\n[cases.a]\n[[grid]]\nslopes = [45.0]\nseeds = {seeds}\ncases = [\"a\"]\n{extra}")
+        };
+        assert_eq!(Campaign::parse(&one(max.to_string(), "")).unwrap().runs.len(), max);
+        let over = one(max.to_string(), "[[grid]]\nslopes = [30.0]\nseeds = 1\ncases = [\"a\"]\n");
+        let e = err(&over);
+        assert!(
+            e.contains("grid[1].seeds")
+                && e.contains(&format!("{}", max + 1))
+                && e.contains(&max.to_string()),
+            "{e}"
+        );
+        let e = err(&one(u64::MAX.to_string(), ""));
+        assert!(e.contains("grid[0]") && e.contains(&max.to_string()), "{e}");
+        let e = err(&one("2".into(), &format!("first_seed = {}\n", crate::bounds::SEED_MAX)));
+        assert!(e.contains("grid[0].first_seed") && e.contains("largest seed"), "{e}");
     }
 
     #[test]
