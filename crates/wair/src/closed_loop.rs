@@ -142,7 +142,7 @@ fn simulate(
         Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
     let mut steps: u64 = 0;
     let start = *plant.measurement();
-    let fall = FallRule::new(sc);
+    let rule = EndRule::new(sc, &plant);
     let mut world = World::new(&sc.disturbances, sc.seed)?;
 
     // Initialisation solve (before t = 0, see the module docs); not counted in the tick latency.
@@ -178,20 +178,8 @@ fn simulate(
                 r.scene(&plant, meas, plant.applied(), Some(stepper.plan()))?;
             }
         }
-        let climbed = meas.arc_length - start.arc_length;
-        if let Some(p) = hooks.progress {
-            if steps % 100 == 0 {
-                p(plant.time(), climbed);
-            }
-        }
-        if let Some(end) = fall.judge(meas, plant.terrain(), climbed) {
+        if let Some(end) = rule.after_step(&plant, hooks, steps) {
             break end;
-        }
-        if climbed >= sc.distance_m {
-            break End::Completed;
-        }
-        if plant.time() >= sc.duration_s - 0.5 * dt {
-            break End::TimeCap;
         }
     };
     // A solve still in flight when the run ends is joined and dropped.
@@ -204,7 +192,7 @@ fn simulate(
         metrics: &metrics,
         stats: &mut stats,
         controller: &ctl,
-        climbed_m: plant.measurement().arc_length - start.arc_length,
+        climbed_m: rule.climbed(&plant),
         start: &start,
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
@@ -214,19 +202,59 @@ fn simulate(
     Ok((Summary::assemble(record), end))
 }
 
-/// Falls, judged on the plant's truth: torso contact, tilt beyond `fall_tilt_deg` from the normal
-/// of the surface under the COM, or sliding `fall_slide_m` back along the surface.
-pub(crate) struct FallRule {
+/// When a run ends, judged after every physics step on the plant's truth (the in-process loop
+/// and the one driven over pipes share it): a fall — torso contact, tilt beyond `fall_tilt_deg`
+/// from the normal of the surface under the COM, or sliding `fall_slide_m` back along the
+/// surface —, `distance_m` climbed along the surface, or the `duration_s` cap.
+pub(crate) struct EndRule {
     cos_tilt_max: f64,
     slide_m: f64,
+    distance_m: f64,
+    /// `duration_s` less half a step (s): the step that reaches the cap ends the run.
+    time_cap_s: f64,
+    /// Arc length of the start (m).
+    start_arc_m: f64,
 }
 
-impl FallRule {
-    pub(crate) fn new(sc: &Scenario) -> Self {
-        Self { cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(), slide_m: sc.fall_slide_m }
+impl EndRule {
+    /// The rule of `sc` for a run starting from the plant's current state.
+    pub(crate) fn new(sc: &Scenario, plant: &Plant) -> Self {
+        Self {
+            cos_tilt_max: sc.fall_tilt_deg.to_radians().cos(),
+            slide_m: sc.fall_slide_m,
+            distance_m: sc.distance_m,
+            time_cap_s: sc.duration_s - 0.5 * plant.dt(),
+            start_arc_m: plant.measurement().arc_length,
+        }
     }
 
-    pub(crate) fn judge(&self, m: &sim::Measurement, terrain: &sim::Terrain, climbed: f64) -> Option<End> {
+    /// The distance travelled along the surface since the start (m; negative: slid back).
+    pub(crate) fn climbed(&self, plant: &Plant) -> f64 {
+        plant.measurement().arc_length - self.start_arc_m
+    }
+
+    /// After physics step `steps`: the progress hook every 100 steps, then the run's end if this
+    /// step ended it.
+    pub(crate) fn after_step(&self, plant: &Plant, hooks: &RunHooks, steps: u64) -> Option<End> {
+        let climbed = self.climbed(plant);
+        if let Some(p) = hooks.progress {
+            if steps % 100 == 0 {
+                p(plant.time(), climbed);
+            }
+        }
+        if let Some(end) = self.fall(plant.measurement(), plant.terrain(), climbed) {
+            return Some(end);
+        }
+        if climbed >= self.distance_m {
+            return Some(End::Completed);
+        }
+        if plant.time() >= self.time_cap_s {
+            return Some(End::TimeCap);
+        }
+        None
+    }
+
+    fn fall(&self, m: &sim::Measurement, terrain: &sim::Terrain, climbed: f64) -> Option<End> {
         let up = if terrain.is_single() {
             m.rotation[(2, 2)]
         } else {

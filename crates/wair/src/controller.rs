@@ -201,17 +201,7 @@ impl Controller {
         let k = self.kf()?;
         let s = k.errors.as_ref()?.last;
         let e = k.onboard.estimate();
-        Some(wairlog::EstimateSample {
-            t: s.t,
-            velocity_est: e.velocity_o.into(),
-            velocity_true: s.velocity_true.into(),
-            height_est: e.height + foot_radius,
-            height_true: s.height_true + foot_radius,
-            roll_pitch_est: s.roll_pitch,
-            roll_pitch_true: s.roll_pitch_true,
-            slope_est_deg: s.slope_est.to_degrees(),
-            slope_true_deg: s.slope_true.to_degrees(),
-        })
+        Some(crate::recorder::estimate_sample(&s, e.velocity_o.into(), e.height, foot_radius))
     }
 }
 

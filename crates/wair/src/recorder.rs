@@ -158,6 +158,29 @@ impl Recorder {
     }
 }
 
+/// The log's `/estimate` sample of the last scored step `s`: the estimator's body velocity in O
+/// (m/s) and its height above the ground to the foot balls' centres (m, the estimator's
+/// convention), against the truth; heights as the log shows them, above the ground (the balls'
+/// radius `foot_radius` added back to both).
+pub(crate) fn estimate_sample(
+    s: &sim::StepErrors,
+    velocity_est: [f64; 3],
+    height_est: f64,
+    foot_radius: f64,
+) -> EstimateSample {
+    EstimateSample {
+        t: s.t,
+        velocity_est,
+        velocity_true: s.velocity_true.into(),
+        height_est: height_est + foot_radius,
+        height_true: s.height_true + foot_radius,
+        roll_pitch_est: s.roll_pitch,
+        roll_pitch_true: s.roll_pitch_true,
+        slope_est_deg: s.slope_est.to_degrees(),
+        slope_true_deg: s.slope_true.to_degrees(),
+    }
+}
+
 /// One MPC tick into `writer`: its statistics (`/mpc`) and its plan over the horizon (`/plan`,
 /// built in the reused message `buf`), at the tick time `t` (s).
 pub fn write_mpc(

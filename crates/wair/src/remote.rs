@@ -11,7 +11,7 @@
 //! [`sim::EstimateErrors`], [`Summary`]); in the default lockstep timing it equals
 //! `simulate`'s bit for bit (timing fields aside). The plant-side log has the plant's truth
 //! (series, scene, `/estimate`) but no `/mpc` or `/plan`: those are in the controller's log.
-use crate::closed_loop::{conclude, End, FallRule, RunHooks, RunOutput};
+use crate::closed_loop::{conclude, End, EndRule, RunHooks, RunOutput};
 use crate::protocol::{
     self, ClientHello, EstimateDiag, FrameLine, LineError, Reply, Status, PROTOCOL_VERSION,
 };
@@ -225,7 +225,7 @@ fn simulate<R: BufRead, W: Write>(
     let mut steps: u64 = 0;
     let mut last_estimate: Option<EstimateDiag> = None;
     let start = *plant.measurement();
-    let fall = FallRule::new(sc);
+    let rule = EndRule::new(sc, &plant);
     let mut input;
     let end = loop {
         if hooks.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
@@ -263,38 +263,20 @@ fn simulate<R: BufRead, W: Write>(
             if steps % series_every == 0 {
                 r.series(meas, plant.applied())?;
                 if let (Some(e), Some(errors)) = (&last_estimate, record.errors.as_ref()) {
-                    let s = errors.last;
-                    r.estimate(&wairlog::EstimateSample {
-                        t: s.t,
-                        velocity_est: e.velocity_o,
-                        velocity_true: s.velocity_true.into(),
-                        height_est: e.height + foot_radius,
-                        height_true: s.height_true + foot_radius,
-                        roll_pitch_est: s.roll_pitch,
-                        roll_pitch_true: s.roll_pitch_true,
-                        slope_est_deg: s.slope_est.to_degrees(),
-                        slope_true_deg: s.slope_true.to_degrees(),
-                    })?;
+                    r.estimate(&crate::recorder::estimate_sample(
+                        &errors.last,
+                        e.velocity_o,
+                        e.height,
+                        foot_radius,
+                    ))?;
                 }
             }
             if steps % scene_every == 0 {
                 r.scene(&plant, meas, plant.applied(), None)?;
             }
         }
-        let climbed = meas.arc_length - start.arc_length;
-        if let Some(p) = hooks.progress {
-            if steps % 100 == 0 {
-                p(plant.time(), climbed);
-            }
-        }
-        if let Some(end) = fall.judge(meas, plant.terrain(), climbed) {
+        if let Some(end) = rule.after_step(&plant, hooks, steps) {
             break end;
-        }
-        if climbed >= sc.distance_m {
-            break End::Completed;
-        }
-        if plant.time() >= sc.duration_s - 0.5 * dt {
-            break End::TimeCap;
         }
     };
     metrics.finish();
@@ -304,7 +286,7 @@ fn simulate<R: BufRead, W: Write>(
         metrics: &metrics,
         stats: &mut stats,
         controller: &record,
-        climbed_m: plant.measurement().arc_length - start.arc_length,
+        climbed_m: rule.climbed(&plant),
         start: &start,
         init_ms,
         wall_s: wall.elapsed().as_secs_f64(),
