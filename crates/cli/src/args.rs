@@ -131,6 +131,18 @@ pub fn output_dir(flag: &str, dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `--shard i/n` (sweep, campaign): shard `i` of `n`, 0-based; anything else is bad input naming
+/// the flag.
+pub fn shard(s: &str) -> Result<(usize, usize), InputError> {
+    let bad = || InputError(format!("--shard {s:?}: expected i/n with 0 <= i < n"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,7 @@
 //! `wair-cli campaign`: a grid of runs from a spec ([`wair::campaign`]), resumable and
 //! shardable (Slurm job arrays: `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`), and
 //! `campaign merge`: the success table of one or more output directories.
+use crate::args;
 use crate::InputError;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -56,16 +57,6 @@ struct MergeArgs {
     out: PathBuf,
 }
 
-fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let bad = || InputError(format!("--shard {s:?}: expected i/n with 0 <= i < n"));
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
-    if n == 0 || i >= n {
-        return Err(bad().into());
-    }
-    Ok((i, n))
-}
-
 fn input(e: wair::RunError) -> anyhow::Error {
     if e.is_input() {
         InputError(e.to_string()).into()
@@ -93,7 +84,7 @@ pub fn run(a: CampaignArgs) -> Result<()> {
     let spec = a.spec.ok_or_else(|| InputError("wair-cli campaign: --spec FILE is required".into()))?;
     let out = a.out.ok_or_else(|| InputError("wair-cli campaign: --out DIR is required".into()))?;
     let (shard, shards) = match &a.shard {
-        Some(s) => parse_shard(s)?,
+        Some(s) => args::shard(s)?,
         None => (0, 1),
     };
     if a.jobs == Some(0) {

@@ -293,21 +293,11 @@ pub struct SweepArgs {
     flags: ScenarioFlags,
 }
 
-fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let bad = || InputError(format!("--shard {s:?}: expected i/n with 0 <= i < n"));
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
-    if n == 0 || i >= n {
-        return Err(bad().into());
-    }
-    Ok((i, n))
-}
-
 /// Runs `wair-cli sweep`.
 pub fn sweep(a: SweepArgs) -> Result<()> {
     let base = a.flags.scenario()?;
     let (shard, shards) = match &a.shard {
-        Some(s) => parse_shard(s)?,
+        Some(s) => args::shard(s)?,
         None => (0, 1),
     };
     if a.slopes.len() > bounds::SWEEP_SLOPES_MAX {
