@@ -219,16 +219,7 @@ pub fn terrain_update(t_ns: u64, slope_rad: f64, profile: &[[f64; 2]], s: &Scene
             points.push(p3([v[0], -hw, v[1] + 1e-3]));
             points.push(p3([v[0], hw, v[1] + 1e-3]));
         }
-        e.lines.push(LinePrimitive {
-            r#type: line_primitive::Type::LineList as i32,
-            pose: pose(Pose::IDENTITY),
-            thickness: 0.005,
-            scale_invariant: false,
-            points,
-            color: color([0.3, 0.3, 0.3, 1.0]),
-            colors: Vec::new(),
-            indices: Vec::new(),
-        });
+        e.lines.push(grid_lines(points));
         return SceneUpdate { deletions: Vec::new(), entities: vec![e] };
     }
     e.cubes.push(CubePrimitive {
@@ -254,7 +245,14 @@ pub fn terrain_update(t_ns: u64, slope_rad: f64, profile: &[[f64; 2]], s: &Scene
         points.push(p3([x0, y, z]));
         points.push(p3([x1, y, z]));
     }
-    e.lines.push(LinePrimitive {
+    e.lines.push(grid_lines(points));
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+}
+
+/// The static scene's grid lines (or the terrain's edges): thin grey line pairs in the world
+/// frame.
+fn grid_lines(points: Vec<Point3>) -> LinePrimitive {
+    LinePrimitive {
         r#type: line_primitive::Type::LineList as i32,
         pose: pose(Pose::IDENTITY),
         thickness: 0.005,
@@ -263,8 +261,7 @@ pub fn terrain_update(t_ns: u64, slope_rad: f64, profile: &[[f64; 2]], s: &Scene
         color: color([0.3, 0.3, 0.3, 1.0]),
         colors: Vec::new(),
         indices: Vec::new(),
-    });
-    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+    }
 }
 
 /// The `/scene` message for one frame (everything that moves).
