@@ -24,6 +24,7 @@
 
 use crate::attitude::{AttitudeFilter, AttitudeSettings};
 use crate::error::{check_range, OnboardError};
+use crate::footholds::FootholdMap;
 use crate::frame::{FrameLimits, SensorFrame, N_JOINTS};
 use crate::joints::{JointFilter, JointFilterSettings};
 use crate::kf::{BodyKf, FootObservation, KfSettings};
@@ -53,16 +54,22 @@ pub struct EstimatorSettings {
     pub trust_ramp: f64,
     /// Length of the calibration at rest at start-up (s). Default 0.2.
     pub calibration_s: f64,
-    /// Each foot's own ground ([`Estimate::foot_normals`], [`Estimate::foot_grounds`]) from its
-    /// last two footholds, for footholds on two facets (a flat approach meeting a slope). Off by
-    /// default: measured, it lowers the slip of a flat → 30° transition from 43 to 26 mm (with
-    /// `plane.memory_s = 0.3`), but on the 135° overhang, where stance feet slide and hover,
-    /// false local grounds make the robot fall (README, Terrain). `configs/terrain.toml`.
+    /// Each foot's own ground ([`Estimate::foot_normals`], [`Estimate::foot_grounds`]) from the
+    /// footholds of all four feet ([`crate::footholds`]), for terrains of several facets (a flat
+    /// approach meeting a slope, a crest). Off by default: a single slope needs none, and on
+    /// the 135° overhang, where stance feet slide and hover, false local grounds made the robot
+    /// fall (README, Terrain). With it the stance feet's heights are not pinned to the plane
+    /// (they stand on facets of their own). `configs/terrain.toml`.
     pub local_grounds: bool,
-    /// A foot's own ground departs from the plane when the slope between its last two footholds
-    /// differs from the plane by more than this (deg; the footholds' noise, ≈ 1 mm over a 75 mm
-    /// stride, is worth 0.8°). Default 15.
+    /// A foot's own ground departs from the plane when the foothold map's normal there differs
+    /// from the plane's by more than this (deg; three footholds ≥ 15 mm apart with ≈ 1–2 mm of
+    /// noise are worth a few degrees). Default 15; `configs/terrain.toml` 10 (measured: 2° and
+    /// 5° lower the threshold into the noise and slip more at flat → 30°).
     pub local_normal_deg: f64,
+    /// Where a swinging foot's ground is looked up in the foothold map: this far ahead of its
+    /// hip along Ŝ's x (m, [0, 0.5]; ≈ where the planner lands it: half a stance's travel at the
+    /// commanded speed plus the rest of the swing's). Default 0.04.
+    pub ground_lookahead_m: f64,
     /// Joint rates of a standing leg from the body's estimated motion (its contact point does not
     /// move: `q̇ = −J_c⁻¹ (Rᵀ v̂ + ω × l_c)`) instead of the differentiated encoders, whose rates
     /// lag a touchdown by 10–30 ms. Measured at 90° with the stance damping at `kd_stance` 0.3:
@@ -84,6 +91,7 @@ impl Default for EstimatorSettings {
             calibration_s: 0.2,
             local_grounds: false,
             local_normal_deg: 15.0,
+            ground_lookahead_m: 0.04,
             stance_rates_from_body: false,
         }
     }
@@ -109,7 +117,8 @@ impl EstimatorSettings {
         check_range("estimation.frame_limits.joint_rate_range", l.joint_rate_range, 0.1, 1e5)?;
         check_range("estimation.trust_ramp", self.trust_ramp, 0.0, 0.5)?;
         check_range("estimation.calibration_s", self.calibration_s, 1e-3, 60.0)?;
-        check_range("estimation.local_normal_deg", self.local_normal_deg, 0.0, 90.0)
+        check_range("estimation.local_normal_deg", self.local_normal_deg, 0.0, 90.0)?;
+        check_range("estimation.ground_lookahead_m", self.ground_lookahead_m, 0.0, 0.5)
     }
 }
 
@@ -153,12 +162,14 @@ pub struct Estimate {
     /// standing feet, the kinematic feet of the others.
     pub feet_o: [Vector3<f64>; N_LEGS],
     /// The ground normal under each foot, Ŝ frame (unit): the plane's normal, or — with
-    /// `local_grounds`, where the foot's last two footholds say the ground rises or falls more
-    /// than `local_normal_deg` against the plane (a foot that stepped onto another facet) — the
-    /// normal of the ground between them, level sideways with the plane.
+    /// `local_grounds`, where the foothold map ([`crate::footholds`]) says the ground there
+    /// departs from the plane by more than `local_normal_deg` (a foot on another facet) — the
+    /// map's normal, level sideways with the plane. "There": under a standing foot its
+    /// foothold, for a swinging one `ground_lookahead_m` ahead of its hip.
     pub foot_normals: [Vector3<f64>; N_LEGS],
     /// Each foot's own ground where it departs from the plane (the same test as
-    /// `foot_normals`): its last foothold and that normal, Ŝ frame. `None`: the plane.
+    /// `foot_normals`): a point on the map's ground and that normal, Ŝ frame (z from the
+    /// plane). `None`: the plane.
     pub foot_grounds: [Option<(Vector3<f64>, Vector3<f64>)>; N_LEGS],
     /// Gyro bias estimate (rad/s, body).
     pub gyro_bias: Vector3<f64>,
@@ -212,9 +223,11 @@ struct Running {
     /// The walking direction (O frame, unit, in the plane): the body's x on the ground while
     /// the plane settles, then carried along as the ground turns (module docs).
     heading: Vector3<f64>,
-    /// Each foot's last two footholds (O frame): the newest first.
-    footholds: [[Option<Vector3<f64>>; 2]; N_LEGS],
-    /// Whether each foot was standing at the last step (a new stance starts when it was not).
+    /// Each foot's last foothold (O frame).
+    footholds: [Option<Vector3<f64>>; N_LEGS],
+    /// All feet's recent footholds: each foot's own ground.
+    map: FootholdMap,
+    /// Whether each foot's current stance has its foothold (cleared when its trust falls to 0).
     standing: [bool; N_LEGS],
 }
 
@@ -367,7 +380,9 @@ impl Estimator {
             let dl = omega.cross(&(l + offset_b)) + jc * qdj[leg];
             FootObservation { position: r_ab * l, velocity: r_ab * dl, trust: trust[leg] }
         });
-        let plane_z = if run.plane.settled() { Some(run.plane.offset()) } else { None };
+        // the plane's height as a measurement of the stance feet's: on one plane only (with
+        // local grounds the feet stand on facets of their own)
+        let plane_z = (run.plane.settled() && !self.settings.local_grounds).then(|| run.plane.offset());
         run.kf.update(&obs, plane_z);
         // 4. tilt from the leg odometry: the trusted, accepted stance feet's body velocity
         let accepted = run.kf.accepted();
@@ -424,24 +439,39 @@ impl Estimator {
         let new_axes = run.plane.slope_axes(&run.heading);
         run.kf.rotate(&(new_axes.transpose() * axes));
         run.axes = new_axes;
-        // footholds of new stances, and each foot's own ground normal
+        // footholds of new stances, and each foot's own ground from the map of them
         let cos_local = libm::cos(self.settings.local_normal_deg.to_radians());
         for leg in 0..N_LEGS {
+            // once per scheduled stance, at its first accepted step (the filter's gate may
+            // reject a foot now and then within a stance: that is not a new foothold)
             if accepted[leg] && !run.standing[leg] {
-                run.footholds[leg] = [Some(new_axes * run.kf.foot(leg)), run.footholds[leg][0]];
+                let p = new_axes * run.kf.foot(leg);
+                run.footholds[leg] = Some(p);
+                run.map.add(&p);
+                run.standing[leg] = true;
+            } else if trust[leg] <= 0.0 {
+                run.standing[leg] = false;
             }
-            run.standing[leg] = accepted[leg];
+        }
+        let offset = Vector3::new(0.0, 0.0, run.plane.offset());
+        let body = run.kf.position();
+        for leg in 0..N_LEGS {
             let mut normal = Vector3::z();
             let mut ground = None;
-            if let ([Some(last), Some(prev)], true) = (run.footholds[leg], self.settings.local_grounds) {
-                let d = new_axes.transpose() * (last - prev);
-                let n = d.cross(&Vector3::y());
-                if d.norm() > 0.03 && n.norm() > 1e-9 {
-                    let n = if n.z < 0.0 { -n.normalize() } else { n.normalize() };
+            if self.settings.local_grounds {
+                // a standing foot's cone about the ground under it; a swinging foot's about
+                // where it lands, ahead of its hip
+                let s = match (accepted[leg], run.footholds[leg]) {
+                    (true, Some(p)) => (new_axes.transpose() * p).x,
+                    _ => {
+                        let hip = body + new_axes.transpose() * (r_ob * self.params.hip_offset[leg]);
+                        hip.x + self.settings.ground_lookahead_m
+                    }
+                };
+                if let Some((q, n)) = run.map.ground(&new_axes, s, &body) {
                     if n.z < cos_local {
                         normal = n;
-                        let offset = Vector3::new(0.0, 0.0, run.plane.offset());
-                        ground = Some((new_axes.transpose() * last - offset, n));
+                        ground = Some((q - offset, n));
                     }
                 }
             }
@@ -476,7 +506,8 @@ impl Estimator {
             plane,
             axes,
             heading,
-            footholds: [[None; 2]; N_LEGS],
+            footholds: [None; N_LEGS],
+            map: FootholdMap::default(),
             standing: [false; N_LEGS],
         });
     }

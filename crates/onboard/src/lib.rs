@@ -19,6 +19,7 @@
 //! | [`attitude`] | roll/pitch w.r.t. gravity, integrated yaw, gyro bias: velocity-aided | Mahony 2008, velocity-aided AHRS |
 //! | [`kf`] | body position/velocity in O, four feet: linear KF, stance trust, gating | MIT Cheetah (Bledt 2018) |
 //! | [`plane`] | ground plane through the stance footholds, θ̂, the slope frame Ŝ | |
+//! | [`footholds`] | each foot's own ground from all feet's footholds (terrains) | |
 //! | [`estimator`] | the above in one step → [`Estimate`] (HROM state in Ŝ for the MPC) | |
 //! | [`plan`] | the active plan in fixed buffers, sampled with the planner's interpolant | paper Eq. 13 |
 //! | [`leg_control`] | stance GRF → torques through `J_cᵀ` + PD, swing foot PD, clamps | DESIGN §6 |
@@ -53,6 +54,7 @@ pub mod adapt;
 pub mod attitude;
 pub mod error;
 pub mod estimator;
+pub mod footholds;
 pub mod frame;
 pub mod joints;
 pub mod kf;

@@ -23,6 +23,10 @@ pub(crate) struct KfController {
     thrust: bool,
 }
 
+/// Where the `truth` mode looks up a swinging foot's landing facet on a terrain: this far ahead
+/// of the foot along the planning facet (m; a stride, 0.15 m/s × 0.5 s).
+const TRUTH_LANDING_AHEAD_M: f64 = 0.075;
+
 /// The `truth` controller: the onboard leg controller on the true (or noisy) state; in
 /// `shadow` mode with the onboard estimator alongside, scored but unused.
 pub(crate) struct TruthController {
@@ -35,9 +39,9 @@ pub(crate) struct TruthController {
 }
 
 impl TruthController {
-    /// The state in the planning frame and, on a terrain, that frame's slope and the true
-    /// ground normal under each foot in it (a single slope: the planner keeps its own slope,
-    /// every normal along z).
+    /// The state in the planning frame and, on a terrain, that frame's slope, the true ground
+    /// normal under each foot in it and each foot's own facet where it is not the planning one
+    /// (a single slope: the planner keeps its own slope, every normal along z).
     fn estimate(&mut self, plant: &Plant) -> Result<MpcInput, RunError> {
         let terrain = plant.terrain();
         let (slope, normals) = if terrain.is_single() {
@@ -50,9 +54,28 @@ impl TruthController {
                 self.m.feet.map(|ft| rt * terrain.facets()[terrain.locate(&ft.position).segment].normal);
             (Some(f.angle), Some(normals))
         };
+        // told the terrain: each foot's own facet where it is not the planning one — under a
+        // standing foot, where a swinging one lands (a stride ahead of it)
+        let grounds = (!terrain.is_single()).then(|| {
+            let f = terrain.facets()[self.facet];
+            let rt = f.frame().transpose();
+            let r = plant.config().foot_radius;
+            core::array::from_fn(|leg| {
+                let ft = &self.m.feet[leg];
+                let probe =
+                    if ft.contact { ft.position } else { ft.position + f.dir * TRUTH_LANDING_AHEAD_M };
+                let j = terrain.locate(&probe).segment;
+                (j != self.facet).then(|| {
+                    // the plane of the ball centres on facet j, in the planning frame (whose
+                    // z = 0 is that of the ball centres on the planning facet)
+                    let fj = terrain.facets()[j];
+                    (rt * (fj.start + fj.normal * r - f.start) - nalgebra::Vector3::z() * r, rt * fj.normal)
+                })
+            })
+        });
         let mut x = State::zeros();
         plant.truth_estimate(&self.m, self.facet, &mut x)?;
-        Ok(MpcInput { x, slope, normals, grounds: None, mu: None, thrust_max: None })
+        Ok(MpcInput { x, slope, normals, grounds, mu: None, thrust_max: None })
     }
 }
 
