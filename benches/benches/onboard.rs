@@ -35,19 +35,20 @@ fn plan(x: &hrom::State, g: f64) -> ActivePlan {
     p
 }
 
-fn bench(c: &mut Criterion) {
+/// One step per frame of the stream, replayed later in time when it runs out (the estimator
+/// only takes advancing frames), under the name `name`.
+fn bench_steps(c: &mut Criterion, name: &str, settings: OnboardSettings) {
     let (frames, params) = frames();
-    let mut robot = Onboard::new(OnboardSettings::default(), &params).expect("valid settings");
+    let mut robot = Onboard::new(settings, &params).expect("valid settings");
     let none = ActivePlan::default();
     for f in &frames[..1000] {
         let _ = robot.step(f, &none);
     }
     let active = plan(&robot.estimate().x, params.gravity);
     let (mut k, mut lap) = (1000, 0.0);
-    c.bench_function("onboard/step (estimator + 4 legs)", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             if k == frames.len() {
-                // replay the stream later in time: the estimator only takes advancing frames
                 k = 1000;
                 lap += 3.0;
             }
@@ -59,6 +60,17 @@ fn bench(c: &mut Criterion) {
         })
     });
     assert_eq!(robot.rejected_frames(), 0, "the bench stepped on rejected frames");
+}
+
+fn bench(c: &mut Criterion) {
+    eprintln!("size_of::<Onboard>() = {} B", std::mem::size_of::<Onboard>());
+    bench_steps(c, "onboard/step (estimator + 4 legs)", OnboardSettings::default());
+    // the terrain recipe's estimator: each foot's ground looked up in the foothold map
+    let mut terrain = OnboardSettings::default();
+    terrain.estimator.local_grounds = true;
+    terrain.estimator.local_normal_deg = 10.0;
+    terrain.estimator.plane.memory_s = 0.3;
+    bench_steps(c, "onboard/step (local grounds: the terrain recipe)", terrain);
 }
 
 criterion_group!(benches, bench);
