@@ -199,8 +199,8 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     }
     let out = out?;
     let mut text = format!(
-        "WAIR closed loop — {}° slope, {}, thrust {}{}\n",
-        s.slope_deg,
+        "WAIR closed loop — {}, {}, thrust {}{}\n",
+        s.ground_title(),
         s.gait.as_str(),
         if s.thrust { "on" } else { "off" },
         if s.lean > 0.0 {

@@ -325,13 +325,31 @@ impl Scenario {
         self.output.summary.clone().unwrap_or_else(|| PathBuf::from(format!("{}.summary.json", self.stem())))
     }
 
-    /// `wair-45deg`, `wair-12.5deg`; with a terrain its angles, `wair-0deg-45deg`.
+    /// `wair-45deg`, `wair-12.5deg`; with a terrain its angles, `wair-0deg-45deg`, a downhill
+    /// one with `m` for its sign (`wair-m10deg-0deg`: a leading `-` would read as an option).
     pub fn stem(&self) -> String {
         if self.terrain.segments.is_empty() {
             format!("wair-{}deg", self.slope_deg)
         } else {
-            let a: Vec<String> = self.terrain.segments.iter().map(|s| format!("{}deg", s[0])).collect();
+            let a: Vec<String> = self
+                .terrain
+                .segments
+                .iter()
+                .map(|s| if s[0] < 0.0 { format!("m{}deg", -s[0]) } else { format!("{}deg", s[0]) })
+                .collect();
             format!("wair-{}", a.join("-"))
+        }
+    }
+
+    /// What the robot walks on, for titles: `45° slope`, or the terrain's segments
+    /// `terrain 0°/0.6 m, 45°/3 m`.
+    pub fn ground_title(&self) -> String {
+        if self.terrain.segments.is_empty() {
+            format!("{}° slope", self.slope_deg)
+        } else {
+            let a: Vec<String> =
+                self.terrain.segments.iter().map(|s| format!("{}°/{} m", s[0], s[1])).collect();
+            format!("terrain {}", a.join(", "))
         }
     }
 
@@ -535,6 +553,16 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn file_stems_and_titles_name_the_ground() {
+        let mut s = Scenario::default();
+        assert_eq!((s.stem().as_str(), s.ground_title().as_str()), ("wair-45deg", "45° slope"));
+        s.terrain.segments = vec![[-10.0, 0.6], [0.0, 2.0], [12.5, 1.0]];
+        assert_eq!(s.stem(), "wair-m10deg-0deg-12.5deg");
+        assert_eq!(s.ground_title(), "terrain -10°/0.6 m, 0°/2 m, 12.5°/1 m");
+        assert_eq!(s.summary_path(), PathBuf::from("wair-m10deg-0deg-12.5deg.summary.json"));
+    }
 
     #[test]
     fn partial_nested_tables_keep_their_context_defaults() {
