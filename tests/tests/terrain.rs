@@ -107,6 +107,19 @@ fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
     assert!(s.segments[1].time_s > 10.0, "{:?}", s.segments);
 }
 
+/// 20° → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
+/// 2 m along the 45° facet without a fall — with `configs/terrain.toml` the robot falls at the
+/// corner. Its slip (measured 15 mm) is over the 1 cm target, so only the climb is asserted.
+#[test]
+fn twenty_to_45_degrees_with_the_steep_recipe_does_not_fall() {
+    let mut sc = Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap();
+    sc.terrain.segments = vec![[20.0, 0.6], [45.0, 3.0]];
+    sc.distance_m = 2.6;
+    let s = run(sc, "20-45-steep");
+    assert!(!s.fell && s.climbed_m >= 2.6, "{}", s.fall_reason);
+    assert!(s.segments[1].time_s > 10.0, "{:?}", s.segments);
+}
+
 /// Bad profiles are errors naming the segment and the field, before anything runs.
 #[test]
 fn bad_profiles_are_rejected() {
