@@ -63,29 +63,31 @@ fn flat_then(mut sc: Scenario, angle: f64, name: &str) {
     assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
     assert_eq!(s.segments.len(), 2);
     assert!(s.segments[1].time_s > 10.0, "hardly on the slope: {:?}", s.segments);
-    if let Some(e) = s.slope_error_deg_final {
-        assert!(e < 1.0, "slope error {e}");
-    }
-    // 2 m along the slope rise 2 sin θ; over the valley the COM's nearest surface point stays at
-    // the corner while the COM (h above the ground) moves up to 2 h tan(θ/2): the arc length
-    // counts that stretch short, and the robot ends up to 2 h tan(θ/2) sin θ higher
+    let e = s.slope_error_deg_final.expect("the estimator runs");
+    assert!(e < 1.0, "slope error {e}");
+    // 2 m along the slope rise 2 sin θ. The distance is the feet's mean arc length and the
+    // gain the COM's; the leaned stance keeps the feet λ h tan θ behind the COM on the slope
+    // (the COM further up by that times sin θ) and the COM sits h cos θ above the slope instead
+    // of h above the flat: the COM ends h (1 − cos θ)/cos θ higher than 2 sin θ at λ = 1, less
+    // with the lean's limit; ± 2 cm for the COM's height about its reference
     let (th, h) = (angle.to_radians(), s.reference_height_m);
-    let (low, high) = (2.0 * th.sin(), 2.0 * th.sin() + 2.0 * h * (0.5 * th).tan() * th.sin());
+    let want = 2.0 * th.sin();
+    let most = want + h * (1.0 - th.cos()) / th.cos();
     assert!(
-        s.elevation_gain_m > low - 0.03 && s.elevation_gain_m < high + 0.03,
-        "gain {} not in [{low}, {high}] ± 0.03",
+        s.elevation_gain_m > want - 0.02 && s.elevation_gain_m < most + 0.02,
+        "gain {} not in [{want}, {most}] ± 0.02",
         s.elevation_gain_m
     );
 }
 
-/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.2 mm). With the
+/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.4 mm). With the
 /// defaults the same transition slips 31 mm and runs out of time (README, "Terrain").
 #[test]
 fn flat_to_20_degrees_with_the_terrain_recipe() {
     flat_then(recipe(), 20.0, "flat-20");
 }
 
-/// flat → 30° with the terrain recipe (measured: slip 3.2 mm, no slip detected by the friction
+/// flat → 30° with the terrain recipe (measured: slip 4.5 mm, no slip detected by the friction
 /// adaptation). The front feet map the slope and the hind feet reach it knowing it; without the
 /// foothold map (each foot's own two footholds) it slipped 25 mm and ran out of time.
 #[test]
@@ -94,7 +96,7 @@ fn flat_to_30_degrees_with_the_terrain_recipe() {
 }
 
 /// The `truth` mode is told the terrain, each foot's facet included: flat → 45°, where the
-/// estimator's run falls (the torso meets the slope), completes (measured: slip 14.8 mm on the
+/// estimator's runs slip 11–14 mm or run out of time, completes (measured: slip 14.8 mm on the
 /// flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is asserted).
 #[test]
 fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
@@ -108,8 +110,8 @@ fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
 }
 
 /// 20° → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
-/// 2 m along the 45° facet without a fall — with `configs/terrain.toml` the robot falls at the
-/// corner. Its slip (measured 15 mm) is over the 1 cm target, so only the climb is asserted.
+/// 2 m along the 45° facet without a fall — with `configs/terrain.toml` it runs out of time at
+/// 1.98 m. Its slip (measured 15.8 mm) is over the 1 cm target, so only the climb is asserted.
 #[test]
 fn twenty_to_45_degrees_with_the_steep_recipe_does_not_fall() {
     let mut sc = Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap();

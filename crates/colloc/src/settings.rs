@@ -77,31 +77,17 @@ pub struct Reference {
 
 impl Reference {
     /// Largest down-slope foothold shift of [`Reference::lean`] (m).
-    pub const MAX_LEAN_SHIFT: f64 = 0.2;
+    pub const MAX_LEAN_SHIFT: f64 = hrom::kinematics::MAX_LEAN_SHIFT;
     /// Share of the leg's length limit `r_max` that a leaned stance leg may use (–): the rest is
     /// left for the stride and the body's motion.
-    pub const LEAN_REACH: f64 = 0.9;
+    pub const LEAN_REACH: f64 = hrom::kinematics::LEAN_REACH;
 
     /// Down-slope foothold shift on a slope of `slope_rad` for a robot of `params` (m, ≤ 0 along
     /// x of S): `−λ h tan θ`, limited to [`Reference::MAX_LEAN_SHIFT`] and to what keeps a leaned
-    /// leg within [`Reference::LEAN_REACH`] of `r_max` at the hip height `h + z_hip`. Continuous
-    /// in θ: from where the limit applies up to walls and overhangs (θ ≥ 90°, where no support
-    /// lies under the COM) the shift stays at the limit.
+    /// leg within [`Reference::LEAN_REACH`] of `r_max` at the hip height `h + z_hip`
+    /// ([`hrom::kinematics::lean_shift`]).
     pub fn lean_shift(&self, slope_rad: f64, params: &hrom::Params) -> f64 {
-        if self.lean == 0.0 {
-            return 0.0;
-        }
-        if slope_rad < 0.0 {
-            // walking down: the COM's gravity line meets the ground ahead, the mirror image
-            return -self.lean_shift(-slope_rad, params);
-        }
-        let hip = self.height + params.hip_offset[0].z;
-        let reach = Self::LEAN_REACH * params.limits.r[1];
-        let limit = Self::MAX_LEAN_SHIFT.min((reach * reach - hip * hip).max(0.0).sqrt());
-        if slope_rad >= core::f64::consts::FRAC_PI_2 {
-            return -limit;
-        }
-        -(self.lean * self.height * slope_rad.tan()).min(limit)
+        hrom::kinematics::lean_shift(self.lean, self.height, slope_rad, params)
     }
 
     /// The HROM leg coordinates `(φ, γ, r)` of a stance leg on its leaned foothold, hip at

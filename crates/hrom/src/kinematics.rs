@@ -15,6 +15,36 @@ use nalgebra::{Matrix3, Vector3};
 pub mod knee;
 pub use knee::KneeLeg;
 
+/// Largest down-slope foothold shift of the stance lean (m; [`lean_shift`]).
+pub const MAX_LEAN_SHIFT: f64 = 0.2;
+/// Share of the leg's length limit `r_max` that a leaned stance leg may use (–): the rest is left
+/// for the stride and the body's motion.
+pub const LEAN_REACH: f64 = 0.9;
+
+/// Down-slope foothold shift of the stance lean λ (`lean`, –) for a COM height `height` (m) on a
+/// slope of `slope_rad` (rad, along x; negative walking down) (m, ≤ 0 along x for θ > 0):
+/// `−λ h tan θ`, the offset of the COM's gravity line, limited to [`MAX_LEAN_SHIFT`] and to what
+/// keeps a leaned leg within [`LEAN_REACH`] of `r_max` at the hip height `h + z_hip`. Continuous
+/// in θ: from where the limit applies up to walls and overhangs (θ ≥ 90°, where no support lies
+/// under the COM) the shift stays at the limit. The planner places footholds with it; the
+/// onboard estimator looks up where a swinging foot will land with it.
+pub fn lean_shift(lean: f64, height: f64, slope_rad: f64, params: &Params) -> f64 {
+    if lean == 0.0 {
+        return 0.0;
+    }
+    if slope_rad < 0.0 {
+        // walking down: the COM's gravity line meets the ground ahead, the mirror image
+        return -lean_shift(lean, height, -slope_rad, params);
+    }
+    let hip = height + params.hip_offset[0].z;
+    let reach = LEAN_REACH * params.limits.r[1];
+    let limit = MAX_LEAN_SHIFT.min(libm::sqrt((reach * reach - hip * hip).max(0.0)));
+    if slope_rad >= core::f64::consts::FRAC_PI_2 {
+        return -limit;
+    }
+    -(lean * height * libm::tan(slope_rad)).min(limit)
+}
+
 /// Sines and cosines of one leg's angles, computed once and shared by the kinematic quantities.
 #[derive(Debug, Clone, Copy)]
 pub struct LegTrig {

@@ -56,10 +56,11 @@ pub struct EstimatorSettings {
     pub calibration_s: f64,
     /// Each foot's own ground ([`Estimate::foot_normals`], [`Estimate::foot_grounds`]) from the
     /// footholds of all four feet ([`crate::footholds`]), for terrains of several facets (a flat
-    /// approach meeting a slope, a crest). Off by default: a single slope needs none, and on
-    /// the 135° overhang, where stance feet slide and hover, false local grounds made the robot
-    /// fall (README, Terrain). With it the stance feet's heights are not pinned to the plane
-    /// (they stand on facets of their own). `configs/terrain.toml`.
+    /// approach meeting a slope, a crest). Off by default: a single slope needs none (with it,
+    /// measured on the 135° overhang: 2 m, 3.1 mm of slip against 6.1 mm without; the earlier
+    /// per-foot grounds from each foot's own two footholds made the robot fall there). With it
+    /// the stance feet's heights are not pinned to the plane (they stand on facets of their
+    /// own). `configs/terrain.toml`.
     pub local_grounds: bool,
     /// A foot's own ground departs from the plane when the foothold map's normal there differs
     /// from the plane's by more than this (deg; three footholds ≥ 15 mm apart with ≈ 1–2 mm of
@@ -70,6 +71,16 @@ pub struct EstimatorSettings {
     /// hip along Ŝ's x (m, [0, 0.5]; ≈ where the planner lands it: half a stance's travel at the
     /// commanded speed plus the rest of the swing's). Default 0.04.
     pub ground_lookahead_m: f64,
+    /// The planner's stance lean λ (–, [0, 1]) and reference COM height (m, (0, 1]): a swinging
+    /// foot's ground is looked up where the planner lands it, its hip plus
+    /// `ground_lookahead_m` plus the lean's down-slope shift ([`hrom::kinematics::lean_shift`]
+    /// on θ̂). Not in the TOML: whoever runs the planner sets them from its reference (`wair`
+    /// does, from the scenario). Default 0 (no shift) and 0.2585.
+    #[serde(skip)]
+    pub landing_lean: f64,
+    /// See `landing_lean` (m).
+    #[serde(skip)]
+    pub landing_height_m: f64,
     /// Joint rates of a standing leg from the body's estimated motion (its contact point does not
     /// move: `q̇ = −J_c⁻¹ (Rᵀ v̂ + ω × l_c)`) instead of the differentiated encoders, whose rates
     /// lag a touchdown by 10–30 ms. Measured at 90° with the stance damping at `kd_stance` 0.3:
@@ -92,6 +103,8 @@ impl Default for EstimatorSettings {
             local_grounds: false,
             local_normal_deg: 15.0,
             ground_lookahead_m: 0.04,
+            landing_lean: 0.0,
+            landing_height_m: 0.2585,
             stance_rates_from_body: false,
         }
     }
@@ -118,7 +131,9 @@ impl EstimatorSettings {
         check_range("estimation.trust_ramp", self.trust_ramp, 0.0, 0.5)?;
         check_range("estimation.calibration_s", self.calibration_s, 1e-3, 60.0)?;
         check_range("estimation.local_normal_deg", self.local_normal_deg, 0.0, 90.0)?;
-        check_range("estimation.ground_lookahead_m", self.ground_lookahead_m, 0.0, 0.5)
+        check_range("estimation.ground_lookahead_m", self.ground_lookahead_m, 0.0, 0.5)?;
+        check_range("estimation.landing_lean", self.landing_lean, 0.0, 1.0)?;
+        check_range("estimation.landing_height_m", self.landing_height_m, 1e-3, 1.0)
     }
 }
 
@@ -455,17 +470,25 @@ impl Estimator {
         }
         let offset = Vector3::new(0.0, 0.0, run.plane.offset());
         let body = run.kf.position();
+        // the planner's lean on θ̂ (the slope along Ŝ's x, from gravity): where it lands a foot
+        let g_s = new_axes.transpose() * g_o;
+        let lean = hrom::kinematics::lean_shift(
+            self.settings.landing_lean,
+            self.settings.landing_height_m,
+            libm::atan2(-g_s.x, -g_s.z),
+            &self.params,
+        );
         for leg in 0..N_LEGS {
             let mut normal = Vector3::z();
             let mut ground = None;
             if self.settings.local_grounds {
                 // a standing foot's cone about the ground under it; a swinging foot's about
                 // where it lands, ahead of its hip
-                let s = match (accepted[leg], run.footholds[leg]) {
+                let s = match (run.standing[leg], run.footholds[leg]) {
                     (true, Some(p)) => (new_axes.transpose() * p).x,
                     _ => {
                         let hip = body + new_axes.transpose() * (r_ob * self.params.hip_offset[leg]);
-                        hip.x + self.settings.ground_lookahead_m
+                        hip.x + self.settings.ground_lookahead_m + lean
                     }
                 };
                 if let Some((q, n)) = run.map.ground(&new_axes, s, &body) {

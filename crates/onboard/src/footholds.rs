@@ -8,8 +8,11 @@
 //! distance `s` along Ŝ's x": the total-least-squares line, in Ŝ's (x, z) plane, through the
 //! [`MAP_NEIGHBOURS`] footholds nearest to `s` along x. Its normal is level sideways with Ŝ (the
 //! profile has no side slope), and a face steep against Ŝ needs no special case (total least
-//! squares treats x and z alike); footholds closer than [`MAP_MIN_GAP_M`] along x are one spot,
-//! so a foot that slid or hovered in place does not make a wall out of its heights.
+//! squares treats x and z alike). Footholds closer than [`MAP_MIN_GAP_M`] along x are one spot,
+//! so a foot that slid or hovered in place does not make a wall out of its heights — which also
+//! means a face steeper than ≈ 80° against Ŝ has no ground of its own (three spots 15 mm apart
+//! along x are 17 cm apart along an 80° face, 34 cm along an 85° one): its feet stay on Ŝ's
+//! plane until Ŝ turns.
 //!
 //! What a foothold map cannot know: the facet a front foot is about to step onto for the first
 //! time. There the nearest footholds are behind the foot and the answer is the ground they
@@ -18,7 +21,7 @@
 //! spacing (≈ 4 cm at the default trot) of the kink the normal is between the facets'.
 use nalgebra::{Matrix3, Vector3};
 
-/// Footholds the map keeps (all feet): 16 of each foot, eight trot strides (4 s).
+/// Footholds the map keeps (all feet): 16 stances of each foot, 8 s of the default trot.
 pub const MAP_CAPACITY: usize = 64;
 
 /// Footholds a ground estimate is fitted through.
@@ -146,15 +149,22 @@ mod tests {
 
     #[test]
     fn a_steep_face_is_found_and_a_foot_in_place_is_no_ground() {
-        let steep = 80f64.to_radians();
-        let mut map = FootholdMap::default();
-        for i in 0..4 {
-            let d = 0.02 * f64::from(i);
-            map.add(&Vector3::new(1.0 + d, 0.0, d * steep.tan()));
+        // footholds 4 cm apart along faces of 70° and 80° (x steps of 13.7 and 6.9 mm): found;
+        // 85° (3.5 mm steps): beyond the gap, no ground
+        for (deg, found) in [(70.0, true), (80.0, true), (85.0, false)] {
+            let a = f64::to_radians(deg);
+            let mut map = FootholdMap::default();
+            for i in 0..10 {
+                let d = 0.04 * f64::from(i);
+                map.add(&Vector3::new(1.0 + d * a.cos(), 0.0, d * a.sin()));
+            }
+            let g = map.ground(&Matrix3::identity(), 1.0 + 0.1 * a.cos(), &Vector3::new(0.7, 0.0, 0.2));
+            assert_eq!(g.is_some(), found, "{deg}°: {g:?}");
+            if let Some((_, n)) = g {
+                let expected = Vector3::new(-a.sin(), 0.0, a.cos());
+                assert!((n - expected).norm() < 1e-9, "{deg}°: the face leans towards the robot: {n}");
+            }
         }
-        let (_, n) = map.ground(&Matrix3::identity(), 1.03, &Vector3::new(0.7, 0.0, 0.2)).unwrap();
-        let expected = Vector3::new(-steep.sin(), 0.0, steep.cos());
-        assert!((n - expected).norm() < 1e-9, "the face leans towards the robot: {n}");
         // one foot that slid up and down in place: heights 0-30 mm at one spot
         let mut spot = FootholdMap::default();
         for i in 0..4 {
@@ -162,6 +172,21 @@ mod tests {
         }
         assert_eq!(spot.ground(&Matrix3::identity(), 0.2, &Vector3::z()), None);
         assert_eq!(FootholdMap::default().ground(&Matrix3::identity(), 0.0, &Vector3::z()), None);
+    }
+
+    #[test]
+    fn the_normal_faces_the_body_and_far_footholds_do_not_count() {
+        let mut map = FootholdMap::default();
+        for i in 0..5 {
+            map.add(&Vector3::new(0.05 * f64::from(i), 0.0, 0.0));
+        }
+        // a ceiling: the body below the footholds gets the normal pointing down
+        let (_, n) = map.ground(&Matrix3::identity(), 0.1, &Vector3::new(0.1, 0.0, -0.3)).unwrap();
+        assert!((n + Vector3::z()).norm() < 1e-12, "{n}");
+        // beyond MAP_REACH_M of every foothold but the last two: fewer than three, none
+        let far = 0.2 + MAP_REACH_M - 0.01;
+        assert!(map.ground(&Matrix3::identity(), far, &Vector3::z()).is_none());
+        assert!(map.ground(&Matrix3::identity(), 0.2 + MAP_REACH_M - 0.11, &Vector3::z()).is_some());
     }
 
     #[test]

@@ -29,7 +29,7 @@ use crate::stepper::{Stepper, Timing};
 use crate::RunError;
 use hrom::kinematics::KneeLeg;
 use hrom::Params;
-use onboard::{ActuatorCommand, LegMode, Onboard, OnboardError, OnboardSettings, SensorFrame, N_JOINTS};
+use onboard::{ActuatorCommand, LegMode, Onboard, OnboardError, SensorFrame, N_JOINTS};
 use std::collections::BTreeMap;
 use wairlog::{ControlSample, JointSample, LogWriter, PlanSample, RunEnd};
 
@@ -95,15 +95,7 @@ impl ControlSession {
         }
         let pc = sc.plant_config();
         let params = pc.params();
-        let settings = OnboardSettings {
-            estimator: sc.estimation,
-            leg_control: sc.leg_control,
-            foot_radius: pc.foot_radius,
-            thrust: sc.thrust,
-            mu_plan: sc.mu_plan,
-            adaptation: sc.adaptation,
-            ..OnboardSettings::default()
-        };
+        let settings = sc.onboard_settings(pc.foot_radius);
         let onboard = Onboard::new(settings, &params)?;
         // the planner starts from the prior θ̂ = 0; every solve carries the estimate's slope
         let stepper = Stepper::new(sc, &params, 0.0, timing)?;

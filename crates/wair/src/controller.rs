@@ -11,7 +11,7 @@ use crate::delayed_mpc::MpcInput;
 use crate::scenario::{Estimator, Scenario};
 use crate::RunError;
 use hrom::{Params, State, N_LEGS};
-use onboard::{ActivePlan, LegController, LegMode, Onboard, OnboardSettings};
+use onboard::{ActivePlan, LegController, LegMode, Onboard};
 use sim::{EstimateErrors, Measurement, Plant, PlantInput, SensorModel};
 
 /// The `kf` controller: sensors, onboard estimator + legs, and the error bookkeeping.
@@ -91,15 +91,7 @@ impl Controller {
         let params = &sc.nominal_params();
         let foot_radius = plant.config().foot_radius;
         let kf = || -> Result<Box<KfController>, RunError> {
-            let settings = OnboardSettings {
-                estimator: sc.estimation,
-                leg_control: sc.leg_control,
-                foot_radius,
-                thrust: sc.thrust,
-                mu_plan: sc.mu_plan,
-                adaptation: sc.adaptation,
-                ..OnboardSettings::default()
-            };
+            let settings = sc.onboard_settings(foot_radius);
             Ok(Box::new(KfController {
                 onboard: Onboard::new(settings, params)?,
                 sensors: SensorModel::new(sc.sensors, sc.seed)?,

@@ -404,6 +404,25 @@ impl Scenario {
         [phi, 0.0, r]
     }
 
+    /// The onboard controller's settings for a plant with ball feet of `foot_radius` (m): the
+    /// estimator, leg control, thrust, μ_plan and adaptation of the scenario, and the planner's
+    /// stance lean and reference height told to the estimator (where it looks up a swinging
+    /// foot's ground).
+    pub fn onboard_settings(&self, foot_radius: f64) -> onboard::OnboardSettings {
+        let mut estimator = self.estimation;
+        estimator.landing_lean = self.lean;
+        estimator.landing_height_m = self.mpc.problem.reference.height;
+        onboard::OnboardSettings {
+            estimator,
+            leg_control: self.leg_control,
+            foot_radius,
+            thrust: self.thrust,
+            mu_plan: self.mu_plan,
+            adaptation: self.adaptation,
+            ..onboard::OnboardSettings::default()
+        }
+    }
+
     /// The MPC settings with the shared quantities filled in (`params` gives T_max).
     pub fn mpc_settings(&self, params: &hrom::Params) -> MpcSettings {
         let mut m = self.mpc;
