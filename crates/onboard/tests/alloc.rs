@@ -1,5 +1,8 @@
 //! A firmware step allocates nothing: a counting global allocator over 2000 steps with a plan
-//! (sampling, estimator, four legs).
+//! (sampling, estimator, four legs). Only the stepping thread's allocations count: the test
+//! harness's own threads may allocate meanwhile (seen once in CI under load: 4 allocations in a
+//! run whose stepping code has no allocator to call — `onboard` and `hrom` are `no_std` without
+//! `alloc`).
 mod common;
 use common::{at_rest, standing_attitude};
 use nalgebra::Vector3;
@@ -10,11 +13,18 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // const-initialised, no destructor: reading it inside the allocator allocates nothing
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 // The allocator only forwards to System and bumps a counter.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTING.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -53,10 +63,12 @@ fn a_step_allocates_nothing() {
     let frames: Vec<_> = (600..2600).map(|k| at_rest(&p, &r_wb, &q, k as f64 * 1e-3)).collect();
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut ok = 0;
+    COUNTING.with(|c| c.set(true));
     for f in &frames {
         ok += usize::from(robot.step(f, &plan).status.is_ok());
         plan.load(&Knots { t: &t, x: &x, xdot: &xdot, u: &us, stance: &stance }, trot, 0.5).unwrap();
     }
+    COUNTING.with(|c| c.set(false));
     let n_alloc = ALLOCS.load(Ordering::SeqCst) - before;
     assert_eq!(ok, frames.len(), "some steps were rejected");
     assert_eq!(n_alloc, 0, "{n_alloc} allocations in {} steps", frames.len());
