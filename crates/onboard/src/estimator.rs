@@ -455,7 +455,6 @@ impl Estimator {
         run.kf.rotate(&(new_axes.transpose() * axes));
         run.axes = new_axes;
         // footholds of new stances, and each foot's own ground from the map of them
-        let cos_local = libm::cos(self.settings.local_normal_deg.to_radians());
         for leg in 0..N_LEGS {
             // once per scheduled stance, at its first accepted step (the filter's gate may
             // reject a foot now and then within a stance: that is not a new foothold)
@@ -468,20 +467,21 @@ impl Estimator {
                 run.standing[leg] = false;
             }
         }
-        let offset = Vector3::new(0.0, 0.0, run.plane.offset());
-        let body = run.kf.position();
-        // the planner's lean on θ̂ (the slope along Ŝ's x, from gravity): where it lands a foot
-        let g_s = new_axes.transpose() * g_o;
-        let lean = hrom::kinematics::lean_shift(
-            self.settings.landing_lean,
-            self.settings.landing_height_m,
-            libm::atan2(-g_s.x, -g_s.z),
-            &self.params,
-        );
-        for leg in 0..N_LEGS {
-            let mut normal = Vector3::z();
-            let mut ground = None;
-            if self.settings.local_grounds {
+        self.est.foot_normals = [Vector3::z(); N_LEGS];
+        self.est.foot_grounds = [None; N_LEGS];
+        if self.settings.local_grounds {
+            let cos_local = libm::cos(self.settings.local_normal_deg.to_radians());
+            let offset = Vector3::new(0.0, 0.0, run.plane.offset());
+            let body = run.kf.position();
+            // the planner's lean on θ̂ (the slope along Ŝ's x, from gravity): where it lands a foot
+            let g_s = new_axes.transpose() * g_o;
+            let lean = hrom::kinematics::lean_shift(
+                self.settings.landing_lean,
+                self.settings.landing_height_m,
+                libm::atan2(-g_s.x, -g_s.z),
+                &self.params,
+            );
+            for leg in 0..N_LEGS {
                 // a standing foot's cone about the ground under it; a swinging foot's about
                 // where it lands, ahead of its hip
                 let s = match (run.standing[leg], run.footholds[leg]) {
@@ -493,13 +493,11 @@ impl Estimator {
                 };
                 if let Some((q, n)) = run.map.ground(&new_axes, s, &body) {
                     if n.z < cos_local {
-                        normal = n;
-                        ground = Some((q - offset, n));
+                        self.est.foot_normals[leg] = n;
+                        self.est.foot_grounds[leg] = Some((q - offset, n));
                     }
                 }
             }
-            self.est.foot_normals[leg] = normal;
-            self.est.foot_grounds[leg] = ground;
         }
         self.fill(frame.t, &qh, &qhd, &gyro, trust);
         self.est.contact = accepted;

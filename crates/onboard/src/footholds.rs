@@ -78,8 +78,7 @@ impl FootholdMap {
         above: &Vector3<f64>,
     ) -> Option<(Vector3<f64>, Vector3<f64>)> {
         // the nearest footholds along x, each at least MAP_MIN_GAP_M along x from those already
-        // taken
-        // (a foot that stands still, or a left and a right foot side by side, is one spot)
+        // taken (a foot that stands still, or a left and a right foot side by side, is one spot)
         let mut near = [Vector3::zeros(); MAP_NEIGHBOURS];
         for i in 0..MAP_NEIGHBOURS {
             let mut best: Option<(f64, Vector3<f64>)> = None;
