@@ -44,24 +44,18 @@ impl TruthController {
     /// (a single slope: the planner keeps its own slope, every normal along z).
     fn estimate(&mut self, plant: &Plant) -> Result<MpcInput, RunError> {
         let terrain = plant.terrain();
-        let (slope, normals) = if terrain.is_single() {
-            (None, None)
+        let (slope, normals, grounds) = if terrain.is_single() {
+            (None, None, None)
         } else {
             self.facet = terrain.locate(&self.m.position).segment;
-            let f = &terrain.facets()[self.facet];
+            let f = terrain.facets()[self.facet];
             let rt = f.frame().transpose();
             let normals =
                 self.m.feet.map(|ft| rt * terrain.facets()[terrain.locate(&ft.position).segment].normal);
-            (Some(f.angle), Some(normals))
-        };
-        // told the terrain: each foot's own facet where it is not the planning one — under a
-        // standing foot, where a swinging one lands (a stride ahead of it)
-        let grounds = (!terrain.is_single()).then(|| {
-            let f = terrain.facets()[self.facet];
-            let rt = f.frame().transpose();
+            // told the terrain: each foot's own facet where it is not the planning one — under a
+            // standing foot, where a swinging one lands (a stride ahead of it)
             let r = plant.config().foot_radius;
-            core::array::from_fn(|leg| {
-                let ft = &self.m.feet[leg];
+            let grounds = self.m.feet.map(|ft| {
                 let probe =
                     if ft.contact { ft.position } else { ft.position + f.dir * TRUTH_LANDING_AHEAD_M };
                 let j = terrain.locate(&probe).segment;
@@ -71,8 +65,9 @@ impl TruthController {
                     let fj = terrain.facets()[j];
                     (rt * (fj.start + fj.normal * r - f.start) - nalgebra::Vector3::z() * r, rt * fj.normal)
                 })
-            })
-        });
+            });
+            (Some(f.angle), Some(normals), Some(grounds))
+        };
         let mut x = State::zeros();
         plant.truth_estimate(&self.m, self.facet, &mut x)?;
         Ok(MpcInput { x, slope, normals, grounds, mu: None, thrust_max: None })
