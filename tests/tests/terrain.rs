@@ -51,18 +51,25 @@ fn a_single_segment_is_the_infinite_slope() {
     assert_eq!(b.terrain, vec![[45.0, 3.0]]);
 }
 
-/// A flat approach (0.6 m) meeting a slope of `angle` (deg) in scenario `sc`: 2 m along the
-/// slope, no fall, slip ≤ 1 cm per stance, the slope found at the end (the estimator was never
-/// told it) and the elevation of 2 m along it.
-fn flat_then(mut sc: Scenario, angle: f64, name: &str) {
-    sc.terrain.segments = vec![[0.0, 0.6], [angle, 3.0]];
+/// `sc` on the two-segment profile `segments` (0.6 m, then 3 m): 2.6 m along the surface without
+/// a fall, more than 10 s of it on the second segment. The summary, for more checks.
+fn climbs_two_segments(mut sc: Scenario, segments: [[f64; 2]; 2], name: &str) -> Summary {
+    sc.terrain.segments = segments.to_vec();
     sc.distance_m = 2.6;
     let s = run(sc, name);
     println!("{s:?}");
     assert!(!s.fell && s.climbed_m >= 2.6, "{}", s.fall_reason);
-    assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
     assert_eq!(s.segments.len(), 2);
-    assert!(s.segments[1].time_s > 10.0, "hardly on the slope: {:?}", s.segments);
+    assert!(s.segments[1].time_s > 10.0, "hardly on the second segment: {:?}", s.segments);
+    s
+}
+
+/// A flat approach (0.6 m) meeting a slope of `angle` (deg) in scenario `sc`: 2 m along the
+/// slope, no fall, slip ≤ 1 cm per stance, the slope found at the end (the estimator was never
+/// told it) and the elevation of 2 m along it.
+fn flat_then(sc: Scenario, angle: f64, name: &str) {
+    let s = climbs_two_segments(sc, [[0.0, 0.6], [angle, 3.0]], name);
+    assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
     let e = s.slope_error_deg_final.expect("the estimator runs");
     assert!(e < 1.0, "slope error {e}");
     // 2 m along the slope rise 2 sin θ. The distance is the feet's mean arc length and the
@@ -100,13 +107,8 @@ fn flat_to_30_degrees_with_the_terrain_recipe() {
 /// flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is asserted).
 #[test]
 fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
-    let mut sc = recipe();
-    sc.estimator = wair::Estimator::Truth;
-    sc.terrain.segments = vec![[0.0, 0.6], [45.0, 3.0]];
-    sc.distance_m = 2.6;
-    let s = run(sc, "flat-45-truth");
-    assert!(!s.fell && s.climbed_m >= 2.6, "{}", s.fall_reason);
-    assert!(s.segments[1].time_s > 10.0, "{:?}", s.segments);
+    let sc = Scenario { estimator: wair::Estimator::Truth, ..recipe() };
+    climbs_two_segments(sc, [[0.0, 0.6], [45.0, 3.0]], "flat-45-truth");
 }
 
 /// 20° → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
@@ -114,12 +116,8 @@ fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
 /// 1.98 m. Its slip (measured 15.8 mm) is over the 1 cm target, so only the climb is asserted.
 #[test]
 fn twenty_to_45_degrees_with_the_steep_recipe_does_not_fall() {
-    let mut sc = Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap();
-    sc.terrain.segments = vec![[20.0, 0.6], [45.0, 3.0]];
-    sc.distance_m = 2.6;
-    let s = run(sc, "20-45-steep");
-    assert!(!s.fell && s.climbed_m >= 2.6, "{}", s.fall_reason);
-    assert!(s.segments[1].time_s > 10.0, "{:?}", s.segments);
+    let sc = Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap();
+    climbs_two_segments(sc, [[20.0, 0.6], [45.0, 3.0]], "20-45-steep");
 }
 
 /// Bad profiles are errors naming the segment and the field, before anything runs.
