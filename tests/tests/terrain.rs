@@ -51,7 +51,7 @@ fn a_single_segment_is_the_infinite_slope() {
     assert_eq!(b.terrain, vec![[45.0, 3.0]]);
 }
 
-/// `sc` on the two-segment profile `segments` (0.6 m, then 3 m): 2.6 m along the surface without
+/// `sc` on the two-segment profile `segments`: 2.6 m along the surface without
 /// a fall, more than 10 s of it on the second segment. The summary, for more checks.
 fn climbs_two_segments(mut sc: Scenario, segments: [[f64; 2]; 2], name: &str) -> Summary {
     sc.terrain.segments = segments.to_vec();
@@ -87,14 +87,14 @@ fn flat_then(sc: Scenario, angle: f64, name: &str) {
     );
 }
 
-/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.4 mm). With the
+/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.1 mm). With the
 /// defaults the same transition slips 31 mm and runs out of time (README, "Terrain").
 #[test]
 fn flat_to_20_degrees_with_the_terrain_recipe() {
     flat_then(recipe(), 20.0, "flat-20");
 }
 
-/// flat → 30° with the terrain recipe (measured: slip 4.5 mm, no slip detected by the friction
+/// flat → 30° with the terrain recipe (measured: slip 4.6 mm, no slip detected by the friction
 /// adaptation). The front feet map the slope and the hind feet reach it knowing it; without the
 /// foothold map (each foot's own two footholds) it slipped 25 mm and ran out of time.
 #[test]
@@ -103,7 +103,7 @@ fn flat_to_30_degrees_with_the_terrain_recipe() {
 }
 
 /// The `truth` mode is told the terrain, each foot's facet included: flat → 45°, where the
-/// estimator's runs slip 11–14 mm or run out of time, completes (measured: slip 14.8 mm on the
+/// estimator's runs slip 3–25 mm (within 1 cm in 8 of 16 seeds), completes (measured: slip 14.8 mm on the
 /// flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is asserted).
 #[test]
 fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
@@ -111,13 +111,40 @@ fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
     climbs_two_segments(sc, [[0.0, 0.6], [45.0, 3.0]], "flat-45-truth");
 }
 
-/// 20° → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
-/// 2 m along the 45° facet without a fall — with `configs/terrain.toml` it runs out of time at
-/// 1.98 m. Its slip (measured 15.8 mm) is over the 1 cm target, so only the climb is asserted.
+fn steep_recipe() -> Scenario {
+    Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap()
+}
+
+/// flat → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
+/// 2 m along the slope within 1 cm of slip per stance (measured: 3.2 mm; within 1 cm in 12 of
+/// 16 seeds, README "Terrain"; with `configs/terrain.toml` 21.3 mm at this seed).
 #[test]
-fn twenty_to_45_degrees_with_the_steep_recipe_does_not_fall() {
-    let sc = Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap();
-    climbs_two_segments(sc, [[20.0, 0.6], [45.0, 3.0]], "20-45-steep");
+fn flat_to_45_degrees_with_the_steep_recipe() {
+    flat_then(steep_recipe(), 45.0, "flat-45-steep");
+}
+
+/// 20° → 45° with the terrain recipe: 2 m along the 45° facet without a fall (measured: slip
+/// 13.7 mm on the 20° facet — over the 1 cm target, so only the climb is asserted; completed in
+/// 16 of 16 seeds, where a 10° `local_normal_deg` ran out of time in 6).
+#[test]
+fn twenty_to_45_degrees_with_the_terrain_recipe_does_not_fall() {
+    climbs_two_segments(recipe(), [[20.0, 0.6], [45.0, 3.0]], "20-45");
+}
+
+/// 45° → 20° with the steep recipe: 2 m along the 20° facet without a fall (measured: slip
+/// 15.3 mm, so only the climb is asserted; the terrain recipe runs out of time at 2.39 m here).
+#[test]
+fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
+    climbs_two_segments(steep_recipe(), [[45.0, 0.6], [20.0, 3.0]], "45-20-steep");
+}
+
+/// The crest 45° → flat with the terrain recipe: over the crest and on for more than 0.5 m on the
+/// flat without a fall (measured: 1.1 m on the flat, slip 17.7 mm on the 45° facet and 6.5 mm on
+/// the flat; 13 of 16 seeds complete, 3 fall).
+#[test]
+fn over_the_crest_45_degrees_to_flat_with_the_terrain_recipe() {
+    let s = climbs_two_segments(recipe(), [[45.0, 1.5], [0.0, 2.0]], "crest");
+    assert!(s.climbed_m - 1.5 >= 0.5, "{} m on the flat", s.climbed_m - 1.5);
 }
 
 /// Bad profiles are errors naming the segment and the field, before anything runs.

@@ -57,15 +57,19 @@ pub struct EstimatorSettings {
     /// Each foot's own ground ([`Estimate::foot_normals`], [`Estimate::foot_grounds`]) from the
     /// footholds of all four feet ([`crate::footholds`]), for terrains of several facets (a flat
     /// approach meeting a slope, a crest). Off by default: a single slope needs none (with it,
-    /// measured on the 135° overhang: 2 m, 3.1 mm of slip against 6.1 mm without; the earlier
-    /// per-foot grounds from each foot's own two footholds made the robot fall there). With it
-    /// the stance feet's heights are not pinned to the plane (they stand on facets of their
-    /// own). `configs/terrain.toml`.
+    /// measured on the 135° overhang: 2 m, 3.1 mm of slip at a 10° `local_normal_deg`, 6.2 mm at
+    /// 5°, against 6.1 mm without; the earlier per-foot grounds from each foot's own two
+    /// footholds made the robot fall there). With it the stance feet's heights are not pinned to
+    /// the plane (they stand on facets of their own). `configs/terrain.toml`.
     pub local_grounds: bool,
     /// A foot's own ground departs from the plane when the foothold map's normal there differs
     /// from the plane's by more than this (deg; three footholds ≥ 15 mm apart with ≈ 1–2 mm of
-    /// noise are worth a few degrees). Default 15; `configs/terrain.toml` 10 (measured: 2° and
-    /// 5° lower the threshold into the noise and slip more at flat → 30°).
+    /// noise are worth a few degrees). Default 15; `configs/terrain.toml` 5 (measured over six
+    /// two-facet profiles, seeds 0–15: 10° completed 67 of 96 runs and fell in 11, 5° completed
+    /// 86 and fell in 3 — at 10° the hind feet on the old facet planned their cones about a plane
+    /// up to 10–12° off their ground, out of μ_plan's margin; over seeds 0–7, 7°, 3° and 2° were
+    /// no better than 5°. An earlier revision measured 2° and 5° slipping more at flat → 30°;
+    /// 5° now keeps it within 1 cm in 16 of 16).
     pub local_normal_deg: f64,
     /// Where a swinging foot's ground is looked up in the foothold map: this far ahead of its
     /// hip along Ŝ's x (m, [0, 0.5]; ≈ where the planner lands it: half a stance's travel at the
