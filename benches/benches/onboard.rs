@@ -65,11 +65,12 @@ fn bench_steps(c: &mut Criterion, name: &str, settings: OnboardSettings) {
 fn bench(c: &mut Criterion) {
     eprintln!("size_of::<Onboard>() = {} B", std::mem::size_of::<Onboard>());
     bench_steps(c, "onboard/step (estimator + 4 legs)", OnboardSettings::default());
-    // the terrain recipe's estimator: each foot's ground looked up in the foothold map
-    let mut terrain = OnboardSettings::default();
-    terrain.estimator.local_grounds = true;
-    terrain.estimator.local_normal_deg = 10.0;
-    terrain.estimator.plane.memory_s = 0.3;
+    // the terrain recipe's settings, read from the recipe itself: each foot's ground looked up
+    // in the foothold map
+    let terrain = wair::Scenario::from_toml(include_str!("../../configs/terrain.toml"))
+        .expect("configs/terrain.toml is a valid scenario")
+        .onboard_settings(PlantConfig::default().foot_radius);
+    assert!(terrain.estimator.local_grounds, "the terrain recipe has local grounds");
     bench_steps(c, "onboard/step (local grounds: the terrain recipe)", terrain);
 }
 
