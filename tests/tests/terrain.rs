@@ -51,8 +51,8 @@ fn a_single_segment_is_the_infinite_slope() {
     assert_eq!(b.terrain, vec![[45.0, 3.0]]);
 }
 
-/// `sc` on the two-segment profile `segments`: 2.6 m along the surface without
-/// a fall, more than 10 s of it on the second segment. The summary, for more checks.
+/// `sc` on the two-segment profile `segments`: 2.6 m along the surface without a fall, more than
+/// 10 s of it on the second segment. The summary, for more checks.
 fn climbs_two_segments(mut sc: Scenario, segments: [[f64; 2]; 2], name: &str) -> Summary {
     sc.terrain.segments = segments.to_vec();
     sc.distance_m = 2.6;
@@ -103,8 +103,9 @@ fn flat_to_30_degrees_with_the_terrain_recipe() {
 }
 
 /// The `truth` mode is told the terrain, each foot's facet included: flat → 45°, where the
-/// estimator's runs slip 3–25 mm (within 1 cm in 8 of 16 seeds), completes (measured: slip 14.8 mm on the
-/// flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is asserted).
+/// estimator's runs slip 3–25 mm (within 1 cm in 8 of 16 seeds), completes (measured: slip
+/// 14.8 mm on the flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is
+/// asserted).
 #[test]
 fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
     let sc = Scenario { estimator: wair::Estimator::Truth, ..recipe() };
@@ -138,13 +139,13 @@ fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
     climbs_two_segments(steep_recipe(), [[45.0, 0.6], [20.0, 3.0]], "45-20-steep");
 }
 
-/// The crest 45° → flat with the terrain recipe: over the crest and on for more than 0.5 m on the
-/// flat without a fall (measured: 1.1 m on the flat, slip 17.7 mm on the 45° facet and 6.5 mm on
-/// the flat; 13 of 16 seeds complete, 3 fall).
+/// The crest 45° → flat with the terrain recipe: over the crest and on along the flat without a
+/// fall — 2.6 m along the surface after a 1.5 m facet is 1.1 m on the flat, more than the 0.5 m
+/// asked for (measured: slip 17.7 mm on the 45° facet and 6.5 mm on the flat; 13 of 16 seeds
+/// complete, 3 fall).
 #[test]
 fn over_the_crest_45_degrees_to_flat_with_the_terrain_recipe() {
-    let s = climbs_two_segments(recipe(), [[45.0, 1.5], [0.0, 2.0]], "crest");
-    assert!(s.climbed_m - 1.5 >= 0.5, "{} m on the flat", s.climbed_m - 1.5);
+    climbs_two_segments(recipe(), [[45.0, 1.5], [0.0, 2.0]], "crest");
 }
 
 /// Bad profiles are errors naming the segment and the field, before anything runs.
