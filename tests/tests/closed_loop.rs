@@ -138,7 +138,8 @@ fn climbs_a_wall_and_an_overhang() {
 /// The thrust-less recipe (`configs/thrustless.toml`) with the estimator: 2 m within 1 cm of slip
 /// per stance at 0° and 20° (measured 2.29 / 9.65 mm — 20° is close to the bound); at 30° and 38°
 /// it still climbs the 2 m without a fall, but one front foot drags 59 / 47 mm per stance (README,
-/// "Thrusters off") — the claim guarded there is the climb, not the slip.
+/// "Thrusters off"; the cause: the next test but one) — the claim guarded there is the climb, not
+/// the slip.
 #[test]
 fn thrustless_recipe_with_the_estimator() {
     let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
@@ -160,7 +161,8 @@ fn thrustless_recipe_with_the_estimator() {
 }
 
 /// The same recipe handed the plant's true state (`estimator = "truth"`): within 1 cm of slip on
-/// the steep end too (measured 2.79 mm at 30°), so the estimator's 5 cm there are the estimator's.
+/// the steep end too (measured 2.79 mm at 30°), so the estimator's 5 cm there are the estimator's
+/// — its joint rates (next test).
 #[test]
 fn thrustless_recipe_in_truth_mode_at_30_degrees() {
     let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
@@ -168,6 +170,23 @@ fn thrustless_recipe_in_truth_mode_at_30_degrees() {
     println!("{}", row(&s));
     assert_climbed(&s);
     assert!(s.velocity_rmse_mps.is_none(), "truth mode scored an estimate");
+}
+
+/// Why the estimator's front foot drags at 25–38° (above): the stance legs' joint rates. The
+/// scheduled stance begins ≈ 10 ms before the foot lands; at the impact the true rates stop
+/// within 1–2 ms, the encoders' α–β tracker (60 Hz) follows in ≈ 10 ms, and the recipe's stance
+/// damping acts on rates that still say "descending" — the foot slides from its first
+/// millisecond down. With joint drives that report their rates (`[sensors] joint_rates = true`,
+/// σ 0.01 rad/s) the same recipe holds 30° within 1 cm (measured 5.9 mm at seed 0, 2.8 mm at
+/// seed 1, against 59.4 mm on the encoders; README, "Thrusters off").
+#[test]
+fn thrustless_recipe_with_drive_reported_joint_rates_at_30_degrees() {
+    let mut recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
+    recipe.sensors.joint_rates = true;
+    let s = run(Scenario { slope_deg: 30.0, ..recipe });
+    println!("{}", row(&s));
+    assert!(!s.thrust && s.mean_thrust_n == 0.0, "the recipe used thrust");
+    assert_climbed(&s);
 }
 
 /// Without thrust the duty-0.5 trot falls even on flat ground: at every pair switch no foot may
