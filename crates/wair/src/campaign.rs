@@ -29,7 +29,8 @@
 //! with the same scenario hash; an interrupted run leaves no record and runs again.
 //!
 //! ## Merge
-//! Per cell: runs, successes (reached the distance without a fall), the 95 % Wilson interval
+//! Per cell: runs, successes (reached the distance without a fall), those of them with no stance
+//! slipping over 1 cm ([`SLIP_TARGET_MM`]), the 95 % Wilson interval
 //! of the success rate, median and max slip, median thrust share and friction-limit share,
 //! the controller's lowest μ_plan, and the failures by kind. Only deterministic numbers go into
 //! the table, so a sharded campaign merges to the same bytes as an unsharded one; wall times
@@ -144,6 +145,10 @@ pub struct RunResult {
     /// The run's summary (none after an error).
     pub summary: Option<Summary>,
 }
+
+/// The slip target per stance (mm): the paper's 1 cm. A success within it is counted apart
+/// ([`CellRow::within_slip_target`]).
+pub const SLIP_TARGET_MM: f64 = 10.0;
 
 fn cfg(msg: String) -> RunError {
     RunError::Campaign(msg)
@@ -468,6 +473,8 @@ pub struct CellRow {
     pub runs: u64,
     /// Runs that reached the distance without a fall (–).
     pub successes: u64,
+    /// Successes whose every stance slipped at most [`SLIP_TARGET_MM`] (–).
+    pub within_slip_target: u64,
     /// `successes / runs` (–).
     pub success_rate: f64,
     /// 95 % Wilson interval of the success rate, low end (–).
@@ -572,40 +579,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
         .iter()
         .map(|cell| {
             let rs = by_cell.get(cell).map(Vec::as_slice).unwrap_or(&[]);
-            let sums: Vec<&Summary> = rs.iter().filter_map(|r| r.summary.as_ref()).collect();
-            for s in &sums {
+            for s in rs.iter().filter_map(|r| r.summary.as_ref()) {
                 timing.runs += 1;
                 timing.wall_sum_s += s.wall_time_s;
                 timing.sim_sum_s += s.sim_time_s;
             }
-            let col = |f: &dyn Fn(&Summary) -> f64| sums.iter().map(|s| f(s)).collect::<Vec<f64>>();
-            let slips = col(&|s| s.max_slip_m * 1e3);
-            let n = rs.len() as u64;
-            let k = rs.iter().filter(|r| r.success).count() as u64;
-            let (ci_low, ci_high) = wilson(k, n);
-            let mut failures = BTreeMap::new();
-            for r in rs {
-                if let Some(kind) = failure_kind(r) {
-                    *failures.entry(kind.to_string()).or_default() += 1;
-                }
-            }
-            CellRow {
-                cell: cell.clone(),
-                expected: expected.get(cell).copied().unwrap_or(0),
-                runs: n,
-                successes: k,
-                success_rate: if n > 0 { k as f64 / n as f64 } else { 0.0 },
-                ci_low,
-                ci_high,
-                slip_median_mm: median(&mut slips.clone()),
-                slip_max_mm: slips.iter().copied().fold(0.0, f64::max),
-                thrust_share_median: median(&mut col(&|s| s.thrust_share)),
-                limit_share_median: median(&mut col(&|s| s.cone_limit_fraction)),
-                climbed_median_m: median(&mut col(&|s| s.climbed_m)),
-                mu_plan_lowest_median: median(&mut col(&|s| s.robustness.mu_plan_lowest)),
-                runs_with_slips: sums.iter().filter(|s| s.robustness.slips_detected > 0).count() as u64,
-                failures,
-            }
+            cell_row(cell, expected.get(cell).copied().unwrap_or(0), rs)
         })
         .collect();
     if timing.runs > 0 {
@@ -614,6 +593,44 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
     let table =
         Table { name: c.spec.name.clone(), expected: c.runs.len() as u64, runs: by_id.len() as u64, cells };
     Ok((c, table, timing))
+}
+
+/// The row of `cell` from its records `rs` (of `expected` runs).
+fn cell_row(cell: &Cell, expected: u64, rs: &[&RunResult]) -> CellRow {
+    let sums: Vec<&Summary> = rs.iter().filter_map(|r| r.summary.as_ref()).collect();
+    let col = |f: &dyn Fn(&Summary) -> f64| sums.iter().map(|s| f(s)).collect::<Vec<f64>>();
+    let slips = col(&|s| s.max_slip_m * 1e3);
+    let n = rs.len() as u64;
+    let k = rs.iter().filter(|r| r.success).count() as u64;
+    let within = rs
+        .iter()
+        .filter(|r| r.success && r.summary.as_ref().is_some_and(|s| s.max_slip_m * 1e3 <= SLIP_TARGET_MM))
+        .count() as u64;
+    let (ci_low, ci_high) = wilson(k, n);
+    let mut failures = BTreeMap::new();
+    for r in rs {
+        if let Some(kind) = failure_kind(r) {
+            *failures.entry(kind.to_string()).or_default() += 1;
+        }
+    }
+    CellRow {
+        cell: cell.clone(),
+        expected,
+        runs: n,
+        successes: k,
+        within_slip_target: within,
+        success_rate: if n > 0 { k as f64 / n as f64 } else { 0.0 },
+        ci_low,
+        ci_high,
+        slip_median_mm: median(&mut slips.clone()),
+        slip_max_mm: slips.iter().copied().fold(0.0, f64::max),
+        thrust_share_median: median(&mut col(&|s| s.thrust_share)),
+        limit_share_median: median(&mut col(&|s| s.cone_limit_fraction)),
+        climbed_median_m: median(&mut col(&|s| s.climbed_m)),
+        mu_plan_lowest_median: median(&mut col(&|s| s.robustness.mu_plan_lowest)),
+        runs_with_slips: sums.iter().filter(|s| s.robustness.slips_detected > 0).count() as u64,
+        failures,
+    }
 }
 
 impl Table {
@@ -634,9 +651,9 @@ impl Table {
     pub fn markdown(&self) -> String {
         let mut s = format!("Campaign `{}`: {} of {} runs.\n\n", self.name, self.runs, self.expected);
         s.push_str(
-            "| slope | case | variant | runs | success | 95 % CI | slip median / max (mm) | thrust share | at limit | μ_plan lowest | failures |\n",
+            "| slope | case | variant | runs | success | 95 % CI | success, slip ≤ 1 cm | slip median / max (mm) | thrust share | at limit | μ_plan lowest | failures |\n",
         );
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &self.cells {
             let runs = if r.runs == r.expected {
                 format!("{}", r.runs)
@@ -644,7 +661,7 @@ impl Table {
                 format!("{} of {}", r.runs, r.expected)
             };
             s.push_str(&format!(
-                "| {}° | {} | {} | {} | {:.0} % | {:.0}–{:.0} % | {:.1} / {:.1} | {:.1} % | {:.2} % | {:.2} | {} |\n",
+                "| {}° | {} | {} | {} | {:.0} % | {:.0}–{:.0} % | {} | {:.1} / {:.1} | {:.1} % | {:.2} % | {:.2} | {} |\n",
                 r.cell.slope,
                 r.cell.case,
                 r.cell.variant,
@@ -652,6 +669,7 @@ impl Table {
                 100.0 * r.success_rate,
                 100.0 * r.ci_low,
                 100.0 * r.ci_high,
+                r.within_slip_target,
                 r.slip_median_mm,
                 r.slip_max_mm,
                 100.0 * r.thrust_share_median,
@@ -666,17 +684,18 @@ impl Table {
     /// The table as CSV (numbers at full precision).
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "slope_deg,case,variant,expected,runs,successes,success_rate,ci_low,ci_high,slip_median_mm,slip_max_mm,thrust_share_median,limit_share_median,climbed_median_m,mu_plan_lowest_median,runs_with_slips,failures\n",
+            "slope_deg,case,variant,expected,runs,successes,within_slip_target,success_rate,ci_low,ci_high,slip_median_mm,slip_max_mm,thrust_share_median,limit_share_median,climbed_median_m,mu_plan_lowest_median,runs_with_slips,failures\n",
         );
         for r in &self.cells {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
                 r.cell.slope,
                 r.cell.case,
                 r.cell.variant,
                 r.expected,
                 r.runs,
                 r.successes,
+                r.within_slip_target,
                 r.success_rate,
                 r.ci_low,
                 r.ci_high,
@@ -809,6 +828,62 @@ variants = ["on"]
         assert!(e.contains("grid[0]") && e.contains(&max.to_string()), "{e}");
         let e = err(&one("2".into(), &format!("first_seed = {}\n", crate::bounds::SEED_MAX)));
         assert!(e.contains("grid[0].first_seed") && e.contains("largest seed"), "{e}");
+    }
+
+    #[test]
+    fn shipped_specs_parse_and_the_terrain_variants_are_the_recipes() {
+        for (name, text, runs) in [
+            ("ci", include_str!("../../../campaigns/ci.toml"), 16),
+            ("reduced-45", include_str!("../../../campaigns/reduced-45.toml"), 320),
+            ("robustness", include_str!("../../../campaigns/robustness.toml"), 1680),
+            ("terrain", include_str!("../../../campaigns/terrain.toml"), 288),
+        ] {
+            let c = Campaign::parse(text).unwrap_or_else(|e| panic!("campaigns/{name}.toml: {e}"));
+            assert_eq!(c.runs.len(), runs, "campaigns/{name}.toml");
+        }
+        let spec: SpecFile = toml::from_str(include_str!("../../../campaigns/terrain.toml")).unwrap();
+        for (variant, recipe) in [
+            ("terrain", include_str!("../../../configs/terrain.toml")),
+            ("steep", include_str!("../../../configs/terrain-steep.toml")),
+        ] {
+            let recipe: toml::Table = toml::from_str(recipe).unwrap();
+            assert_eq!(spec.variants[variant], recipe, "variant {variant} vs configs/");
+        }
+        // each run's scenario is its recipe on its profile
+        let c = Campaign::parse(include_str!("../../../campaigns/terrain.toml")).unwrap();
+        let r = c.runs.iter().find(|r| r.id == "45deg-crest_45_to_flat-steep-s015").unwrap();
+        assert_eq!((r.scenario.lean, r.scenario.distance_m), (0.6, 2.6));
+        assert_eq!(r.scenario.terrain.segments, vec![[45.0, 1.5], [0.0, 2.0]]);
+    }
+
+    #[test]
+    fn a_row_counts_successes_within_the_slip_target_apart() {
+        let rec = |success: bool, slip_mm: f64, reason: &str, error: Option<&str>| RunResult {
+            id: "r".into(),
+            cell: Cell { slope: "45".into(), case: "c".into(), variant: "v".into() },
+            seed: 0,
+            scenario_hash: String::new(),
+            success,
+            error: error.map(str::to_string),
+            summary: error.is_none().then(|| Summary {
+                max_slip_m: slip_mm * 1e-3,
+                fall_reason: reason.into(),
+                ..Summary::default()
+            }),
+        };
+        let rs = [
+            rec(true, 4.0, "", None),
+            rec(true, 10.0, "", None),
+            rec(true, 12.0, "", None),
+            rec(false, 3.0, "slid 0.3 m", None),
+            rec(false, 0.0, "", Some("plant blew up")),
+        ];
+        let refs: Vec<&RunResult> = rs.iter().collect();
+        let row = cell_row(&rs[0].cell, 6, &refs);
+        assert_eq!((row.expected, row.runs, row.successes, row.within_slip_target), (6, 5, 3, 2));
+        // slips of the four summaries: 3, 4, 10, 12 mm
+        assert_eq!((row.slip_median_mm, row.slip_max_mm), (7.0, 12.0));
+        assert_eq!(row.failures, BTreeMap::from([("error".into(), 1), ("slid".into(), 1)]));
     }
 
     #[test]
