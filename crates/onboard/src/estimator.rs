@@ -477,12 +477,12 @@ impl Estimator {
             let cos_local = libm::cos(self.settings.local_normal_deg.to_radians());
             let offset = Vector3::new(0.0, 0.0, run.plane.offset());
             let body = run.kf.position();
-            // the planner's lean on θ̂ (the slope along Ŝ's x, from gravity): where it lands a foot
-            let g_s = new_axes.transpose() * g_o;
+            // the planner's lean on θ̂: where it lands a foot
+            let (_, slope) = gravity_in(&new_axes, &g_o);
             let lean = hrom::kinematics::lean_shift(
                 self.settings.landing_lean,
                 self.settings.landing_height_m,
-                libm::atan2(-g_s.x, -g_s.z),
+                slope,
                 &self.params,
             );
             for leg in 0..N_LEGS {
@@ -572,8 +572,7 @@ impl Estimator {
         e.slope_axes = axes;
         e.position_o = p_o;
         e.velocity_o = v_o;
-        e.gravity = axes.transpose() * g_o;
-        e.slope = libm::atan2(-e.gravity.x, -e.gravity.z);
+        (e.gravity, e.slope) = gravity_in(&axes, &g_o);
         let p_s = axes.transpose() * p_o - Vector3::new(0.0, 0.0, d);
         e.height = p_s.z;
         let x = &mut e.x;
@@ -586,4 +585,11 @@ impl Estimator {
         layout::set_omega(x, &omega);
         layout::set_velocity(x, &(axes.transpose() * v_o));
     }
+}
+
+/// Gravity `g_o` (O frame) in the slope axes `axes` (Ŝ frame, m/s²) and the slope θ̂ it gives
+/// along Ŝ's x (rad): the angle between Ŝ's z and up.
+fn gravity_in(axes: &Matrix3<f64>, g_o: &Vector3<f64>) -> (Vector3<f64>, f64) {
+    let g_s = axes.transpose() * g_o;
+    (g_s, libm::atan2(-g_s.x, -g_s.z))
 }
