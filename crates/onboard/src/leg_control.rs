@@ -112,6 +112,15 @@ pub struct LegControllerConfig {
     pub kd_swing_joint: [f64; 3],
     /// Compensate the weight of the leg links. Default true.
     pub gravity_compensation: bool,
+    /// Touchdown-seeking stance start ([`crate::Onboard`]): a planned stance whose foot the body
+    /// filter has not yet found standing keeps the swing controller and lengthens the leg at
+    /// `touchdown_reach_mps` from its planned posture until it is, or `touchdown_wait_s` has
+    /// passed. Default false (the stance starts on the schedule).
+    pub touchdown_seek: bool,
+    /// Leg-length rate while seeking the ground (m/s). Default 0.3.
+    pub touchdown_reach_mps: f64,
+    /// Longest wait for the touchdown after the planned stance start (s). Default 0.08.
+    pub touchdown_wait_s: f64,
 }
 
 impl Default for LegControllerConfig {
@@ -124,6 +133,9 @@ impl Default for LegControllerConfig {
             kp_swing_joint: [1.0; 3],
             kd_swing_joint: [0.05; 3],
             gravity_compensation: true,
+            touchdown_seek: false,
+            touchdown_reach_mps: 0.3,
+            touchdown_wait_s: 0.08,
         }
     }
 }
@@ -145,6 +157,8 @@ impl LegControllerConfig {
         for v in self.kd_swing_joint {
             check_range("leg_control.kd_swing_joint", v, 0.0, 1e5)?;
         }
+        check_range("leg_control.touchdown_reach_mps", self.touchdown_reach_mps, 0.0, 5.0)?;
+        check_range("leg_control.touchdown_wait_s", self.touchdown_wait_s, 0.0, 1.0)?;
         Ok(())
     }
 }

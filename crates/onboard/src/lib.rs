@@ -138,6 +138,8 @@ pub struct Onboard {
     has_output: bool,
     friction: FrictionAdapter,
     thrust_limit: ThrustLimit,
+    /// Per leg: its planned stance has found the ground ([`LegControllerConfig::touchdown_seek`]).
+    grounded: [bool; N_LEGS],
 }
 
 impl Onboard {
@@ -170,6 +172,7 @@ impl Onboard {
                 settings.mu_plan,
             ),
             thrust_limit: ThrustLimit::new(&settings.adaptation, params.thrust_max),
+            grounded: [true; N_LEGS],
         })
     }
 
@@ -266,10 +269,13 @@ impl Onboard {
             return Step { command: self.last, status: Err(e) };
         }
         let est = *self.estimator.estimate();
-        let reference = match plan.reference(est.t, &self.params, self.settings.thrust) {
+        let mut reference = match plan.reference(est.t, &self.params, self.settings.thrust) {
             Some(r) => r,
             None => self.stand(&est),
         };
+        if self.settings.leg_control.touchdown_seek && plan.knots() > 0 {
+            self.seek_touchdown(&mut reference, &plan.schedule, &est);
+        }
         let rot = layout::rotation(&est.x);
         let state =
             LegState { rotation: rot, q: legs_from_flat(&est.joint_q), qd: legs_from_flat(&est.joint_qd) };
@@ -295,6 +301,37 @@ impl Onboard {
         self.last =
             ActuatorCommand { tau: flat_from_legs(&out.torque), thrust_body: rot.transpose() * out.thrust };
         Step { command: self.last, status: Ok(()) }
+    }
+
+    /// A planned stance whose foot is not yet standing (the body filter's gate,
+    /// [`Estimate::contact`]) stays a swing and reaches for the ground: its planned posture with
+    /// the leg lengthened at `touchdown_reach_mps` since the planned touchdown, until the foot
+    /// stands or `touchdown_wait_s` has passed; then the planned stance (GRF and PD) takes over.
+    fn seek_touchdown(&mut self, reference: &mut PlanReference, schedule: &ContactSchedule, est: &Estimate) {
+        let c = &self.settings.leg_control;
+        let [_, long] = self.legs.geometry().reach();
+        let r_max = self.params.limits.r[1].min(long - 1e-6);
+        for leg in 0..N_LEGS {
+            let cmd = &mut reference.legs[leg];
+            if cmd.mode == LegMode::Swing {
+                self.grounded[leg] = false;
+                continue;
+            }
+            if self.grounded[leg] {
+                continue;
+            }
+            let since = schedule
+                .stance_progress(leg, est.t)
+                .map_or(f64::INFINITY, |s| s * schedule.duty[leg] * schedule.period);
+            if est.contact[leg] || since >= c.touchdown_wait_s {
+                self.grounded[leg] = true;
+                continue;
+            }
+            cmd.mode = LegMode::Swing;
+            let r = cmd.q_ref.z + c.touchdown_reach_mps * since;
+            cmd.q_ref.z = r.min(r_max);
+            cmd.qd_ref.z = if r < r_max { c.touchdown_reach_mps } else { 0.0 };
+        }
     }
 
     fn count(&mut self, e: OnboardError) -> OnboardError {
