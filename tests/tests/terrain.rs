@@ -79,18 +79,23 @@ fn flat_then(sc: Scenario, angle: f64, name: &str) {
     // gain the COM's; the leaned stance keeps the feet λ h tan θ behind the COM on the slope
     // (the COM further up by that times sin θ) and the COM sits h cos θ above the slope instead
     // of h above the flat: the COM ends h (1 − cos θ)/cos θ higher than 2 sin θ at λ = 1, less
-    // with the lean's limit; ± 2 cm for the COM's height about its reference
+    // with the lean's limit; ± 2 cm for the COM's height about its reference. And the run ends
+    // when the feet's mean arc length reaches the distance: with a pair in swing that mean
+    // leads or trails the COM by up to a quarter stride (0.15 m/s × 0.5 s / 4 along the slope),
+    // so ± that × sin θ more (flat → 20° over seeds 0–15 measured 0.710–0.722 m, with and without
+    // the touchdown seek; without this term 2 of the 16 fell just outside)
     let (th, h) = (angle.to_radians(), s.reference_height_m);
     let want = 2.0 * th.sin();
     let most = want + h * (1.0 - th.cos()) / th.cos();
+    let slack = 0.02 + 0.15 * 0.5 / 4.0 * th.sin();
     assert!(
-        s.elevation_gain_m > want - 0.02 && s.elevation_gain_m < most + 0.02,
-        "gain {} not in [{want}, {most}] ± 0.02",
+        s.elevation_gain_m > want - slack && s.elevation_gain_m < most + slack,
+        "gain {} not in [{want}, {most}] ± {slack}",
         s.elevation_gain_m
     );
 }
 
-/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.4 mm). With the
+/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.0 mm). With the
 /// defaults the same transition slips 31 mm and runs out of time (README, "Terrain").
 #[test]
 fn flat_to_20_degrees_with_the_terrain_recipe() {
@@ -106,7 +111,7 @@ fn flat_to_30_degrees_with_the_terrain_recipe() {
 }
 
 /// The `truth` mode is told the terrain, each foot's facet included: flat → 45°, where the
-/// estimator's runs slip 3–21 mm (within 1 cm in 9 of 16 seeds), completes (measured: slip
+/// estimator's runs slip 3–28 mm (within 1 cm in 9 of 16 seeds), completes (measured: slip
 /// 14.8 mm on the flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is
 /// asserted).
 #[test]
@@ -121,15 +126,15 @@ fn steep_recipe() -> Scenario {
 
 /// flat → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
 /// 2 m along the slope within 1 cm of slip per stance (measured: 3.2 mm; within 1 cm in 12 of
-/// 16 seeds, README "Terrain"; with `configs/terrain.toml` 21.1 mm at this seed).
+/// 16 seeds, README "Terrain"; with `configs/terrain.toml` 7.1 mm at this seed, within 1 cm in 9).
 #[test]
 fn flat_to_45_degrees_with_the_steep_recipe() {
     flat_then(steep_recipe(), 45.0, "flat-45-steep");
 }
 
 /// 20° → 45° with the terrain recipe: 2 m along the 45° facet without a fall and within 1 cm of
-/// slip per stance (measured: 2.9 mm on the 20° facet, 6.9 mm on the 45° one; completed in 16 of
-/// 16 seeds, within 1 cm in 8 — in 1 before the touchdown-seeking stance start, README
+/// slip per stance (measured: 3.1 mm on the 20° facet, 8.9 mm on the 45° one; completed in 16 of
+/// 16 seeds, within 1 cm in 10 — in 1 before the touchdown-seeking stance start, README
 /// "Terrain").
 #[test]
 fn twenty_to_45_degrees_with_the_terrain_recipe() {
@@ -146,8 +151,8 @@ fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
 
 /// The crest 45° → flat with the terrain recipe: over the crest and on along the flat without a
 /// fall — 2.6 m along the surface after a 1.5 m facet is 1.1 m on the flat, more than the 0.5 m
-/// asked for (measured: slip 28.0 mm on the 45° facet and 70.5 mm on the flat, 8.7 s on it;
-/// 13 of 16 seeds complete, 3 fall).
+/// asked for (measured: slip 14.1 mm on the 45° facet and 3.8 mm on the flat, 9.5 s on it;
+/// 16 of 16 seeds complete, 6 within 1 cm; 13 and 3 falls before the touchdown seek).
 #[test]
 fn over_the_crest_45_degrees_to_flat_with_the_terrain_recipe() {
     climbs_two_segments(recipe(), [[45.0, 1.5], [0.0, 2.0]], "crest");

@@ -117,9 +117,11 @@ pub struct LegControllerConfig {
     /// `touchdown_reach_mps` from its planned posture until it is, or `touchdown_wait_s` has
     /// passed. Default false (the stance starts on the schedule).
     pub touchdown_seek: bool,
-    /// Leg-length rate while seeking the ground (m/s). Default 0.3.
+    /// Leg-length rate while seeking the ground (m/s). Default 0.5 (measured with the terrain
+    /// recipe, seeds 0–15: 0.5 m/s and 0.12 s within 1 cm in 65 of 96 runs, no fall; 0.3 m/s and
+    /// 0.08 s 54, three falls at the crest).
     pub touchdown_reach_mps: f64,
-    /// Longest wait for the touchdown after the planned stance start (s). Default 0.08.
+    /// Longest wait for the touchdown after the planned stance start (s). Default 0.12.
     pub touchdown_wait_s: f64,
 }
 
@@ -134,8 +136,8 @@ impl Default for LegControllerConfig {
             kd_swing_joint: [0.05; 3],
             gravity_compensation: true,
             touchdown_seek: false,
-            touchdown_reach_mps: 0.3,
-            touchdown_wait_s: 0.08,
+            touchdown_reach_mps: 0.5,
+            touchdown_wait_s: 0.12,
         }
     }
 }

@@ -27,9 +27,9 @@ fn plan(q: &Vector3<f64>) -> ActivePlan {
 }
 
 /// Steps a robot settled at rest through its swing (0.5–0.6 s) and on to `t_down` with leg 0
-/// still lengthening (its foot moving at 0.2 m/s, not yet down), then at rest until 0.68 s;
-/// returns leg 0's commanded mode and leg length at 0.62 s and at 0.68 s.
-fn touchdown(seek: bool, t_down: f64) -> [(LegMode, f64); 2] {
+/// still lengthening (its foot moving at 0.2 m/s, not yet down), then at rest; returns leg 0's
+/// commanded mode and leg length at 0.62 s and at `t_late`.
+fn touchdown(seek: bool, t_down: f64, t_late: f64) -> [(LegMode, f64); 2] {
     let p = hrom::Params::husky();
     let r_wb = standing_attitude(0.0, 0.0);
     let q = Vector3::new(0.0, 0.0, 0.25);
@@ -41,7 +41,8 @@ fn touchdown(seek: bool, t_down: f64) -> [(LegMode, f64); 2] {
     }
     let active = plan(&q);
     let mut seen = [(LegMode::Stance, 0.0); 2];
-    for k in 500..=680 {
+    let late = (t_late * 1e3).round() as usize;
+    for k in 500..=late {
         let t = k as f64 * 1e-3;
         let mut f = at_rest(&p, &r_wb, &q, t);
         // leg 0 still descending until t_down: its length grows 0.2 m/s towards the planned 0.25 m
@@ -52,7 +53,7 @@ fn touchdown(seek: bool, t_down: f64) -> [(LegMode, f64); 2] {
         if k == 620 {
             seen[0] = (leg.mode, leg.q_ref.z);
         }
-        if k == 680 {
+        if k == late {
             seen[1] = (leg.mode, leg.q_ref.z);
         }
     }
@@ -61,26 +62,26 @@ fn touchdown(seek: bool, t_down: f64) -> [(LegMode, f64); 2] {
 
 #[test]
 fn a_stance_whose_foot_is_not_down_seeks_the_ground() {
-    let [before, after] = touchdown(true, 0.63);
-    // 20 ms after the planned touchdown the foot is still moving: a swing, the leg 0.3 m/s × 20 ms
-    // longer than planned
+    let [before, after] = touchdown(true, 0.63, 0.68);
+    // 20 ms after the planned touchdown the foot is still moving: a swing, the leg
+    // `touchdown_reach_mps` (0.5 m/s) × 20 ms longer than planned
     assert_eq!(before.0, LegMode::Swing);
-    assert!((before.1 - (0.25 + 0.3 * 0.02)).abs() < 1e-9, "{}", before.1);
+    assert!((before.1 - (0.25 + 0.5 * 0.02)).abs() < 1e-9, "{}", before.1);
     // once it stands, the planned stance
     assert_eq!(after, (LegMode::Stance, 0.25));
 }
 
 #[test]
 fn without_the_setting_the_stance_starts_on_the_schedule() {
-    let [before, after] = touchdown(false, 0.63);
+    let [before, after] = touchdown(false, 0.63, 0.68);
     assert_eq!(before, (LegMode::Stance, 0.25));
     assert_eq!(after, (LegMode::Stance, 0.25));
 }
 
 #[test]
 fn a_foot_that_never_stands_gets_its_stance_after_the_wait() {
-    // still moving at 0.68 s, 80 ms (`touchdown_wait_s`) after the planned touchdown
-    let [before, after] = touchdown(true, 0.75);
+    // still moving at 0.73 s, beyond `touchdown_wait_s` (0.12 s) after the planned touchdown
+    let [before, after] = touchdown(true, 0.8, 0.73);
     assert_eq!(before.0, LegMode::Swing);
     assert_eq!(after, (LegMode::Stance, 0.25));
 }
