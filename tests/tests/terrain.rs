@@ -143,7 +143,8 @@ fn twenty_to_45_degrees_with_the_terrain_recipe() {
 }
 
 /// 45° → 20° with the steep recipe: 2 m along the 20° facet without a fall (measured: slip
-/// 15.3 mm, so only the climb is asserted; the terrain recipe runs out of time at 2.39 m here).
+/// 15.3 mm, so only the climb is asserted; the terrain recipe, with its touchdown seek, completes
+/// it too: 14.5 mm).
 #[test]
 fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
     climbs_two_segments(steep_recipe(), [[45.0, 0.6], [20.0, 3.0]], "45-20-steep");

@@ -309,8 +309,7 @@ impl Onboard {
     /// stands or `touchdown_wait_s` has passed; then the planned stance (GRF and PD) takes over.
     fn seek_touchdown(&mut self, reference: &mut PlanReference, schedule: &ContactSchedule, est: &Estimate) {
         let c = &self.settings.leg_control;
-        let [_, long] = self.legs.geometry().reach();
-        let r_max = self.params.limits.r[1].min(long - 1e-6);
+        let [_, r_max] = self.legs.geometry().length_range(&self.params);
         for leg in 0..N_LEGS {
             let cmd = &mut reference.legs[leg];
             if cmd.mode == LegMode::Swing {

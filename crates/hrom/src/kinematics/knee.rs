@@ -170,16 +170,22 @@ impl KneeLeg {
         dq.transpose() * foot_from_hip_jacobian(q).transpose()
     }
 
+    /// The leg lengths `[lo, hi]` (m) both the joint box `p.limits.r` and the knee's reach allow
+    /// (strictly inside [`Self::reach`]); never an empty interval: a box wholly beyond reach gives
+    /// its end.
+    pub fn length_range(&self, p: &Params) -> [f64; 2] {
+        let [short, long] = self.reach();
+        let lo = p.limits.r[0].max(short + 1e-6);
+        [lo, p.limits.r[1].min(long - 1e-6).max(lo)]
+    }
+
     /// Clamps the leg coordinates of `x` to the joint box `p.limits` and the leg length to what
     /// thigh and shin reach (the box may be configured wider). Knots of a plan respect the box;
     /// the cubic Hermite interpolation between them can overshoot it (measured: a thrust-less 50°
     /// crawl asked for a leg length beyond the thigh + shin reach).
     pub fn clamp_to_joint_box(&self, x: &mut State, p: &Params) {
         let lim = &p.limits;
-        let [short, long] = self.reach();
-        let lo = lim.r[0].max(short + 1e-6);
-        // never an empty interval (clamp would panic): a box wholly beyond reach clamps to its end
-        let hi = lim.r[1].min(long - 1e-6).max(lo);
+        let [lo, hi] = self.length_range(p);
         for leg in 0..N_LEGS {
             let q = layout::leg_q(x, leg);
             let c = Vector3::new(
