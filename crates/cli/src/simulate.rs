@@ -71,6 +71,9 @@ pub struct ScenarioFlags {
 
 /// `0:0.6,45:3` → `[[0, 0.6], [45, 3]]`; an error names the piece.
 fn parse_terrain(text: &str) -> Result<Vec<[f64; 2]>, String> {
+    if text.trim().is_empty() {
+        return Err("--terrain: no segment (expected ANGLE:LENGTH,...; leave the flag out for the single slope of --slope)".into());
+    }
     text.split(',')
         .enumerate()
         .map(|(k, piece)| {

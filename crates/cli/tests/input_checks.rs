@@ -59,6 +59,14 @@ fn negative_numbers_reach_the_range_check() {
     refused(&["simulate", "--terrain", "0:0.5,175:1"], &["terrain", "`angle_deg` = 175"]);
 }
 
+/// A terrain written out with no segment is refused (leaving it out is the single slope).
+#[test]
+fn an_empty_terrain_is_refused() {
+    refused(&["simulate", "--terrain", ""], &["--terrain: no segment"]);
+    let p = toml_file("empty-terrain.toml", "[terrain]\nsegments = []\n");
+    refused(&["simulate", "--config", s(&p)], &["`terrain.segments`", "no segment"]);
+}
+
 #[test]
 fn toml_type_and_overflow_errors_name_file_field_and_line() {
     let cases = [
@@ -170,7 +178,7 @@ fn print_default_states_the_bounds() {
         "cold_start_iterations = 30  # 1 to 100",
         "duration_s = 25.0  # range (0, 600]",
         "seed = 0  # 0 to 9223372036854775807",
-        "segments = []  # [[angle_deg, length_m], …], at most 64 segments",
+        "# segments = [[0.0, 0.6], [45.0, 3.0]]  # [[angle_deg, length_m], …], at most 64 segments",
         "sweep --slopes takes at most 181 slopes",
     ] {
         assert!(text.contains(says), "{says:?} not in\n{text}");

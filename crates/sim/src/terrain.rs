@@ -40,8 +40,24 @@ pub const PATCHED_OPEN_LENGTH: f64 = 200.0;
 #[serde(default, deny_unknown_fields)]
 pub struct TerrainConfig {
     /// Segments along the walking direction: slope angle in W (deg, [−180, 180]; 90 a wall,
-    /// beyond an overhang) and length along the surface (m, > 0). Default empty.
+    /// beyond an overhang) and length along the surface (m, > 0). Default empty (absent: the
+    /// single slope, and not written out); written out empty (`segments = []`) it is an error,
+    /// not the single slope.
+    #[serde(deserialize_with = "at_least_one_segment", skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<[f64; 2]>,
+}
+
+/// `segments = []` is refused where it is read: a profile written out with no segment is a
+/// mistake, and the single slope is what leaving `segments` out gives.
+fn at_least_one_segment<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error> {
+    let v = Vec::<[f64; 2]>::deserialize(d)?;
+    if v.is_empty() {
+        return Err(serde::de::Error::custom(
+            "no segment: give at least one [angle_deg, length_m], or leave `segments` out for the \
+             single slope of `slope_deg`",
+        ));
+    }
+    Ok(v)
 }
 
 /// Where a point is over the terrain.

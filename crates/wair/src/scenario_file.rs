@@ -124,15 +124,36 @@ fn annotations() -> Vec<(&'static str, &'static str, String)> {
     ]
 }
 
+/// Keys the default leaves out (absent means something of its own), shown commented out with an
+/// example value: `(section, key, example, what absent means)`.
+const ABSENT_BY_DEFAULT: [(&str, &str, &str, &str); 1] =
+    [("terrain", "segments", "[[0.0, 0.6], [45.0, 3.0]]", "absent: the single slope of `slope_deg`")];
+
 /// The default scenario as TOML with the bounds of [`annotations`] as trailing comments.
 pub(crate) fn annotated_default() -> String {
     let notes = annotations();
     let mut section = String::new();
     let mut out = String::new();
-    for line in Scenario::default_toml().lines() {
+    let default = Scenario::default_toml();
+    let mut lines: Vec<String> = default.lines().map(str::to_owned).collect();
+    // a section whose only key is absent by default may not be written at all
+    for (s, ..) in ABSENT_BY_DEFAULT {
+        let header = format!("[{s}]");
+        if !lines.iter().any(|l| l.trim() == header) {
+            lines.extend([String::new(), header]);
+        }
+    }
+    for line in &lines {
         let t = line.trim();
         if let Some(name) = t.strip_prefix('[').and_then(|s| s.strip_suffix(']')) {
             section = name.trim_matches(|c| c == '[' || c == ']').to_owned();
+            out.push_str(line);
+            out.push('\n');
+            for (_, key, example, absent) in ABSENT_BY_DEFAULT.iter().filter(|a| a.0 == section) {
+                let note = notes.iter().find(|(s, k, _)| *s == section && k == key).map(|n| n.2.as_str());
+                out.push_str(&format!("# {key} = {example}  # {}; {absent}\n", note.unwrap_or("")));
+            }
+            continue;
         }
         out.push_str(line);
         let key = t.split_once('=').map(|(k, _)| k.trim());
@@ -209,7 +230,8 @@ mod tests {
         for (section, key, note) in annotations() {
             let line = text
                 .lines()
-                .find(|l| l.trim_start().starts_with(&format!("{key} =")) && l.contains(&note))
+                .map(|l| l.trim_start().trim_start_matches("# "))
+                .find(|l| l.starts_with(&format!("{key} =")) && l.contains(&note))
                 .unwrap_or_else(|| panic!("[{section}] {key}: no comment in\n{text}"));
             assert!(line.contains("  # "), "{line}");
         }
