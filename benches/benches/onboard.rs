@@ -64,14 +64,16 @@ fn bench_steps(c: &mut Criterion, name: &str, settings: OnboardSettings) {
 
 fn bench(c: &mut Criterion) {
     eprintln!("size_of::<Onboard>() = {} B", std::mem::size_of::<Onboard>());
-    bench_steps(c, "onboard/step (estimator + 4 legs)", OnboardSettings::default());
-    // the terrain recipe's settings, read from the recipe itself: each foot's ground looked up
-    // in the foothold map
-    let terrain = wair::Scenario::from_toml(include_str!("../../configs/terrain.toml"))
-        .expect("configs/terrain.toml is a valid scenario")
+    // the defaults: each foot's ground looked up in the foothold map, the touchdown seek
+    let defaults = OnboardSettings::default();
+    assert!(defaults.estimator.local_grounds, "the defaults have local grounds");
+    bench_steps(c, "onboard/step (estimator + 4 legs, local grounds: the defaults)", defaults);
+    // the single plane of earlier revisions, read from its config file
+    let plane = wair::Scenario::from_toml(include_str!("../../configs/single-plane.toml"))
+        .expect("configs/single-plane.toml is a valid scenario")
         .onboard_settings(PlantConfig::default().foot_radius);
-    assert!(terrain.estimator.local_grounds, "the terrain recipe has local grounds");
-    bench_steps(c, "onboard/step (local grounds: the terrain recipe)", terrain);
+    assert!(!plane.estimator.local_grounds, "the single plane has no local grounds");
+    bench_steps(c, "onboard/step (single plane: configs/single-plane.toml)", plane);
 }
 
 criterion_group!(benches, bench);

@@ -15,10 +15,6 @@ fn run(mut s: Scenario, name: &str) -> Summary {
     wair::run(&s, &RunHooks::default()).expect("run").summary
 }
 
-fn recipe() -> Scenario {
-    Scenario::from_toml(include_str!("../../configs/terrain.toml")).unwrap()
-}
-
 /// A one-segment terrain is the infinite slope of earlier revisions bit for bit: the plant keeps
 /// its single ground box and every terrain-aware quantity (arc length, surface normal, slip along
 /// the surface, fall tilt) reduces to the single-slope arithmetic exactly.
@@ -95,19 +91,20 @@ fn flat_then(sc: Scenario, angle: f64, name: &str) {
     );
 }
 
-/// flat → 20° with the terrain recipe (`configs/terrain.toml`; measured: slip 2.0 mm). With the
-/// defaults the same transition slips 31 mm and runs out of time (README, "Terrain").
+/// flat → 20° with the defaults (measured: slip 2.0 mm). With one plane for every foot
+/// (`configs/single-plane.toml`, the defaults before the foothold map) the same transition slips
+/// 31 mm and runs out of time (README, "Terrain").
 #[test]
-fn flat_to_20_degrees_with_the_terrain_recipe() {
-    flat_then(recipe(), 20.0, "flat-20");
+fn flat_to_20_degrees() {
+    flat_then(Scenario::default(), 20.0, "flat-20");
 }
 
-/// flat → 30° with the terrain recipe (measured: slip 2.8 mm, no slip detected by the friction
+/// flat → 30° with the defaults (measured: slip 2.8 mm, no slip detected by the friction
 /// adaptation). The front feet map the slope and the hind feet reach it knowing it; without the
 /// foothold map (each foot's own two footholds) it slipped 25 mm and ran out of time.
 #[test]
-fn flat_to_30_degrees_with_the_terrain_recipe() {
-    flat_then(recipe(), 30.0, "flat-30");
+fn flat_to_30_degrees() {
+    flat_then(Scenario::default(), 30.0, "flat-30");
 }
 
 /// The `truth` mode is told the terrain, each foot's facet included: flat → 45°, where the
@@ -116,7 +113,7 @@ fn flat_to_30_degrees_with_the_terrain_recipe() {
 /// asserted).
 #[test]
 fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
-    let sc = Scenario { estimator: wair::Estimator::Truth, ..recipe() };
+    let sc = Scenario { estimator: wair::Estimator::Truth, ..Default::default() };
     climbs_two_segments(sc, [[0.0, 0.6], [45.0, 3.0]], "flat-45-truth");
 }
 
@@ -124,39 +121,40 @@ fn steep_recipe() -> Scenario {
     Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap()
 }
 
-/// flat → 45° with `configs/terrain-steep.toml` (the terrain recipe leaned for 0.6 of the slope):
-/// 2 m along the slope within 1 cm of slip per stance (measured: 3.2 mm; within 1 cm in 12 of
-/// 16 seeds, README "Terrain"; with `configs/terrain.toml` 7.1 mm at this seed, within 1 cm in 9).
+/// flat → 45° with `configs/terrain-steep.toml` (leaned for 0.6 of the slope, the stance started
+/// on the schedule): 2 m along the slope within 1 cm of slip per stance (measured: 3.2 mm; within
+/// 1 cm in 12 of 16 seeds, README "Terrain"; with the defaults 7.1 mm at this seed, within 1 cm in
+/// 9).
 #[test]
 fn flat_to_45_degrees_with_the_steep_recipe() {
     flat_then(steep_recipe(), 45.0, "flat-45-steep");
 }
 
-/// 20° → 45° with the terrain recipe: 2 m along the 45° facet without a fall and within 1 cm of
+/// 20° → 45° with the defaults: 2 m along the 45° facet without a fall and within 1 cm of
 /// slip per stance (measured: 3.1 mm on the 20° facet, 8.9 mm on the 45° one; completed in 16 of
 /// 16 seeds, within 1 cm in 10 — in 1 before the touchdown-seeking stance start, README
 /// "Terrain").
 #[test]
-fn twenty_to_45_degrees_with_the_terrain_recipe() {
-    let s = climbs_two_segments(recipe(), [[20.0, 0.6], [45.0, 3.0]], "20-45");
+fn twenty_to_45_degrees() {
+    let s = climbs_two_segments(Scenario::default(), [[20.0, 0.6], [45.0, 3.0]], "20-45");
     assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
 }
 
 /// 45° → 20° with the steep recipe: 2 m along the 20° facet without a fall (measured: slip
-/// 15.3 mm, so only the climb is asserted; the terrain recipe, with its touchdown seek, completes
-/// it too: 14.5 mm).
+/// 15.3 mm, so only the climb is asserted; the defaults, with their touchdown seek, complete it
+/// too: 14.5 mm).
 #[test]
 fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
     climbs_two_segments(steep_recipe(), [[45.0, 0.6], [20.0, 3.0]], "45-20-steep");
 }
 
-/// The crest 45° → flat with the terrain recipe: over the crest and on along the flat without a
+/// The crest 45° → flat with the defaults: over the crest and on along the flat without a
 /// fall — 2.6 m along the surface after a 1.5 m facet is 1.1 m on the flat, more than the 0.5 m
 /// asked for (measured: slip 14.1 mm on the 45° facet and 3.8 mm on the flat, 9.5 s on it;
 /// 16 of 16 seeds complete, 6 within 1 cm; 13 and 3 falls before the touchdown seek).
 #[test]
-fn over_the_crest_45_degrees_to_flat_with_the_terrain_recipe() {
-    climbs_two_segments(recipe(), [[45.0, 1.5], [0.0, 2.0]], "crest");
+fn over_the_crest_45_degrees_to_flat() {
+    climbs_two_segments(Scenario::default(), [[45.0, 1.5], [0.0, 2.0]], "crest");
 }
 
 /// Bad profiles are errors naming the segment and the field, before anything runs.
@@ -175,7 +173,11 @@ fn bad_profiles_are_rejected() {
         sc.output.no_log = true;
         sc.output.summary = Some(tmp("bad.summary.json"));
         if segments.is_empty() {
-            // no segment is the default single slope, not an error
+            // set in code, no segment is the single slope; written out (`segments = []`,
+            // `--terrain ""`) it is refused where it is read (wair-cli's input checks)
+            let text = "[terrain]\nsegments = []\n";
+            let e = Scenario::from_toml(text).unwrap_err().to_string();
+            assert!(e.contains("no segment"), "{e}");
             continue;
         }
         let e = wair::run(&sc, &RunHooks::default()).unwrap_err().to_string();

@@ -4,8 +4,10 @@
 //! controller into `onboard`, the MPC onto its worker thread and the metrics into `sim` changed
 //! no arithmetic.
 //!
-//! One thing did change on purpose and is pinned here to its old value: the stance damping
-//! (default 0.15 now, 0.3 then — `leg_control.kd_stance`). The summaries
+//! Two things did change on purpose and are pinned here to their old values: the stance damping
+//! (default 0.15 now, 0.3 then — `leg_control.kd_stance`) and the terrain settings, default since
+//! the foothold map and the touchdown seek (each foot's cone about the plane, the stance started
+//! on the schedule: `configs/single-plane.toml`). The summaries
 //! below were recorded with `wair-cli simulate --quiet --no-log` at `74efdd5`. (The switch of the
 //! knee-leg trigonometry from the platform's libm to the `libm` crate, one commit earlier, moved
 //! these numbers by at most 1.5e-12 relative at 0–90° and 1.5e-8 at 135°; see that commit.)
@@ -55,6 +57,11 @@ fn diff(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<
 fn check(name: &str, mut sc: Scenario, recorded: &str) {
     sc.estimator = Estimator::Truth;
     sc.leg_control.kd_stance = [0.3; 3];
+    // configs/single-plane.toml
+    sc.mpc.problem.local_cones = false;
+    sc.estimation.local_grounds = false;
+    sc.estimation.local_normal_deg = 15.0;
+    sc.leg_control.touchdown_seek = false;
     sc.output.no_log = true;
     let dir = std::env::temp_dir().join(format!("wair-truth-digest-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

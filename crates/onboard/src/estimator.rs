@@ -56,15 +56,18 @@ pub struct EstimatorSettings {
     pub calibration_s: f64,
     /// Each foot's own ground ([`Estimate::foot_normals`], [`Estimate::foot_grounds`]) from the
     /// footholds of all four feet ([`crate::footholds`]), for terrains of several facets (a flat
-    /// approach meeting a slope, a crest). Off by default: a single slope needs none (with it,
-    /// measured on the 135° overhang: 2 m, 3.1 mm of slip at a 10° `local_normal_deg`, 6.2 mm at
-    /// 5°, against 6.1 mm without; the earlier per-foot grounds from each foot's own two
-    /// footholds made the robot fall there). With it the stance feet's heights are not pinned to
-    /// the plane (they stand on facets of their own). `configs/terrain.toml`.
+    /// approach meeting a slope, a crest). Default true: a terrain nobody described to the
+    /// controller may have facets, and on a single slope it costs little (seed 0, 0–135°, with
+    /// the other terrain defaults: slip within 0.05 mm of the single plane's on 0–105°, 5.0 mm
+    /// against 2.8 at 120°, 3.4 against 6.1 at 135°; README, Results). With it the stance feet's
+    /// heights are not pinned to the plane (they stand on facets of their own), and the plane
+    /// forgets in `plane.facet_memory_s` while a foot's ground departs from it. Off, with
+    /// `local_normal_deg` 15, no touchdown seek and the MPC's cones about the plane, is the single
+    /// plane of earlier revisions (`configs/single-plane.toml`).
     pub local_grounds: bool,
     /// A foot's own ground departs from the plane when the foothold map's normal there differs
     /// from the plane's by more than this (deg; three footholds ≥ 15 mm apart with ≈ 1–2 mm of
-    /// noise are worth a few degrees). Default 15; `configs/terrain.toml` 5 (measured over six
+    /// noise are worth a few degrees). Default 5 (measured over six
     /// two-facet profiles, seeds 0–15: 10° completed 67 of 96 runs and fell in 11, 5° completed
     /// 86 and fell in 3 — at 10° the hind feet on the old facet planned their cones about a plane
     /// up to 10–12° off their ground, out of μ_plan's margin; over seeds 0–7, 7°, 3° and 2° were
@@ -104,8 +107,8 @@ impl Default for EstimatorSettings {
             frame_limits: FrameLimits::default(),
             trust_ramp: 0.2,
             calibration_s: 0.2,
-            local_grounds: false,
-            local_normal_deg: 15.0,
+            local_grounds: true,
+            local_normal_deg: 5.0,
             ground_lookahead_m: 0.04,
             landing_lean: 0.0,
             landing_height_m: 0.2585,
@@ -436,7 +439,9 @@ impl Estimator {
             self.attitude.aid(&f_b, &g_o, v_b.as_ref(), dt);
         }
         // 5. plane and Ŝ
-        run.plane.decay(dt);
+        // the short memory while a foot stood on a facet of its own at the last step
+        let on_facets = self.est.foot_grounds.iter().any(Option::is_some);
+        run.plane.decay(dt, on_facets);
         for leg in 0..N_LEGS {
             if accepted[leg] {
                 run.plane.add(&(axes * run.kf.foot(leg)), trust[leg] * dt);

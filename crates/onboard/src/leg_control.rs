@@ -115,7 +115,10 @@ pub struct LegControllerConfig {
     /// Touchdown-seeking stance start ([`crate::Onboard`]): a planned stance whose foot the body
     /// filter has not yet found standing keeps the swing controller and lengthens the leg at
     /// `touchdown_reach_mps` from its planned posture until it is, or `touchdown_wait_s` has
-    /// passed. Default false (the stance starts on the schedule).
+    /// passed. Default true (false: the stance starts on the schedule; measured over six
+    /// two-facet profiles, seeds 0–15, with the plane's 0.3 s memory throughout: 96 of 96 runs
+    /// complete, none falls, 65 within 1 cm of slip per stance, against 86, 3 and 44 on the
+    /// schedule; README, Terrain).
     pub touchdown_seek: bool,
     /// Leg-length rate while seeking the ground (m/s). Default 0.5 (measured with the terrain
     /// recipe, seeds 0–15: 0.5 m/s and 0.12 s within 1 cm in 65 of 96 runs, no fall; 0.3 m/s and
@@ -135,7 +138,7 @@ impl Default for LegControllerConfig {
             kp_swing_joint: [1.0; 3],
             kd_swing_joint: [0.05; 3],
             gravity_compensation: true,
-            touchdown_seek: false,
+            touchdown_seek: true,
             touchdown_reach_mps: 0.5,
             touchdown_wait_s: 0.12,
         }

@@ -2,7 +2,8 @@
 //! estimated slope frame Ŝ built on it (DESIGN §8).
 //!
 //! Each step every trusted stance foot adds its position (O frame, from the body filter) with
-//! weight `trust · Δt` to exponentially forgotten moments (time constant `memory_s`): weight
+//! weight `trust · Δt` to exponentially forgotten moments (time constant `memory_s`, the shorter
+//! `facet_memory_s` while a foot stands on a facet of its own): weight
 //! `W`, first moment `S₁`, second moment `S₂`. The plane's normal `n̂` is the eigenvector of the
 //! smallest eigenvalue of the weighted scatter `C = S₂/W − μ μᵀ` (`μ = S₁/W`), found by one
 //! inverse iteration per step from the last normal; its offset `d̂ = n̂ · μ` (plane
@@ -30,8 +31,13 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct PlaneSettings {
     /// Memory of the foothold moments (s): footholds older than a few of these no longer count.
-    /// Default 1.0 (two trot periods).
+    /// Default 1.0 (two trot periods), which averages the footholds' noise on a uniform slope.
     pub memory_s: f64,
+    /// The memory while a foot stands on a facet of its own (s): with the estimator's local
+    /// grounds, while any foot's ground departs from the plane (a transition), the plane forgets
+    /// in this instead of [`Self::memory_s`], so that it turns onto a new facet within a stride.
+    /// Default 0.3 (0.6 of a trot period; README, Terrain). Without local grounds it is unused.
+    pub facet_memory_s: f64,
     /// Initial weight of the level prior (m²; compare with the footholds' spread, ≈ 0.04 m²
     /// along the body). Default 0.1.
     pub prior_weight: f64,
@@ -57,7 +63,7 @@ impl PlaneSettings {
 
 impl Default for PlaneSettings {
     fn default() -> Self {
-        Self { memory_s: 1.0, prior_weight: 0.1, prior_s: 0.02 }
+        Self { memory_s: 1.0, facet_memory_s: 0.3, prior_weight: 0.1, prior_s: 0.02 }
     }
 }
 
@@ -65,6 +71,7 @@ impl PlaneSettings {
     /// Checks every entry.
     pub fn validate(&self) -> Result<(), OnboardError> {
         check_range("estimation.plane.memory_s", self.memory_s, 1e-3, 1e3)?;
+        check_range("estimation.plane.facet_memory_s", self.facet_memory_s, 1e-3, 1e3)?;
         check_range("estimation.plane.prior_weight", self.prior_weight, 0.0, 1e6)?;
         check_range("estimation.plane.prior_s", self.prior_s, 1e-4, 1e3)
     }
@@ -125,9 +132,11 @@ impl GroundPlane {
         self.n.dot(p) - self.d
     }
 
-    /// Forgets by one step `dt` (s): the moments decay with `memory_s`, the prior with `prior_s`.
-    pub fn decay(&mut self, dt: f64) {
-        let f = libm::exp(-dt / self.s.memory_s);
+    /// Forgets by one step `dt` (s): the moments decay with `memory_s` (`facet_memory_s` when
+    /// `on_facets`: a foot stands on a facet of its own), the prior with `prior_s`.
+    pub fn decay(&mut self, dt: f64, on_facets: bool) {
+        let memory = if on_facets { self.s.facet_memory_s } else { self.s.memory_s };
+        let f = libm::exp(-dt / memory);
         self.w *= f;
         self.s1 *= f;
         self.s2 *= f;
@@ -203,7 +212,7 @@ mod tests {
         assert_eq!(g.slope(), 0.0);
         let body = Vector3::new(0.0, 0.0, 0.0);
         for _ in 0..500 {
-            g.decay(1e-3);
+            g.decay(1e-3, false);
             for f in &feet {
                 g.add(f, 1e-3);
             }
@@ -229,7 +238,7 @@ mod tests {
             .map(|(a, b): (f64, f64)| along * a + Vector3::y() * b - n_true * 0.3);
         let mut g = GroundPlane::new(PlaneSettings::default(), &feet[0]);
         for _ in 0..500 {
-            g.decay(1e-3);
+            g.decay(1e-3, false);
             for f in &feet {
                 g.add(f, 1e-3);
             }

@@ -843,7 +843,7 @@ variants = ["on"]
         }
         let spec: SpecFile = toml::from_str(include_str!("../../../campaigns/terrain.toml")).unwrap();
         for (variant, recipe) in [
-            ("terrain", include_str!("../../../configs/terrain.toml")),
+            ("single_plane", include_str!("../../../configs/single-plane.toml")),
             ("steep", include_str!("../../../configs/terrain-steep.toml")),
         ] {
             let recipe: toml::Table = toml::from_str(recipe).unwrap();

@@ -225,9 +225,14 @@ impl Default for Scenario {
 /// 1.9 s); 35 N climbs 45° too but leaves too little for thrust-less walking (falls at 10°).
 pub const GRF_MAX_N: f64 = 40.0;
 
+/// colloc's MPC settings with the normal-force bound [`GRF_MAX_N`] and each foot's friction cone
+/// about its own ground (`local_cones`, fed by the estimator's foothold map: README, Terrain; the
+/// colloc default keeps the planning frame's cone, which is the same plan when every normal is
+/// the plane's).
 fn default_mpc() -> MpcSettings {
     let mut m = MpcSettings::default();
     m.problem.grf_max = GRF_MAX_N;
+    m.problem.local_cones = true;
     m
 }
 
