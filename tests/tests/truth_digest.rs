@@ -57,11 +57,6 @@ fn diff(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<
 fn check(name: &str, mut sc: Scenario, recorded: &str) {
     sc.estimator = Estimator::Truth;
     sc.leg_control.kd_stance = [0.3; 3];
-    // configs/single-plane.toml
-    sc.mpc.problem.local_cones = false;
-    sc.estimation.local_grounds = false;
-    sc.estimation.local_normal_deg = 15.0;
-    sc.leg_control.touchdown_seek = false;
     sc.output.no_log = true;
     let dir = std::env::temp_dir().join(format!("wair-truth-digest-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -76,10 +71,12 @@ fn check(name: &str, mut sc: Scenario, recorded: &str) {
 
 #[test]
 fn truth_mode_reproduces_the_closed_loop_before_the_onboard_controller() {
+    // the defaults of then, and the thrust-less recipe, which pins them itself
+    let plane = Scenario::from_toml(include_str!("../../configs/single-plane.toml")).unwrap();
     let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
     std::thread::scope(|s| {
-        s.spawn(|| check("45deg", Scenario::default(), S45));
-        s.spawn(|| check("135deg", Scenario { slope_deg: 135.0, ..Default::default() }, S135));
+        s.spawn(|| check("45deg", plane.clone(), S45));
+        s.spawn(|| check("135deg", Scenario { slope_deg: 135.0, ..plane.clone() }, S135));
         s.spawn(|| check("thrustless-30deg", Scenario { slope_deg: 30.0, ..recipe.clone() }, TL30));
     });
 }

@@ -134,16 +134,7 @@ pub(crate) fn annotated_default() -> String {
     let notes = annotations();
     let mut section = String::new();
     let mut out = String::new();
-    let default = Scenario::default_toml();
-    let mut lines: Vec<String> = default.lines().map(str::to_owned).collect();
-    // a section whose only key is absent by default may not be written at all
-    for (s, ..) in ABSENT_BY_DEFAULT {
-        let header = format!("[{s}]");
-        if !lines.iter().any(|l| l.trim() == header) {
-            lines.extend([String::new(), header]);
-        }
-    }
-    for line in &lines {
+    for line in Scenario::default_toml().lines() {
         let t = line.trim();
         if let Some(name) = t.strip_prefix('[').and_then(|s| s.strip_suffix(']')) {
             section = name.trim_matches(|c| c == '[' || c == ']').to_owned();
