@@ -29,6 +29,8 @@ pub struct Recorder {
     scene: SceneFrame,
     weight_n: f64,
     mu: f64,
+    /// Friction coefficient of each terrain segment (–): its own or the plant's `mu`.
+    segment_mu: Vec<f64>,
     /// Reused `/plan` message.
     plan: PlanSample,
 }
@@ -78,7 +80,21 @@ impl Recorder {
                 });
             }
         }
-        Self { writer, scene, weight_n, mu, plan: PlanSample::default() }
+        let segment_mu = terrain.facets().iter().map(|f| f.mu.unwrap_or(mu)).collect();
+        Self { writer, scene, weight_n, mu, segment_mu, plan: PlanSample::default() }
+    }
+
+    /// Each foot's friction-cone use on the surface under it, with that segment's μ (as the
+    /// metrics count it); `None` in swing or under a light contact.
+    fn cone_use(&self, m: &Measurement) -> [Option<f64>; 4] {
+        m.feet.map(|f| {
+            let mu = self.segment_mu.get(f.segment).copied().unwrap_or(self.mu);
+            if f.contact {
+                f.cone_use(mu)
+            } else {
+                None
+            }
+        })
     }
 
     /// Stores the run configuration (JSON) in the log's metadata.
@@ -91,9 +107,10 @@ impl Recorder {
         let t = wairlog::ns_from_secs(m.t);
         let contact = m.feet.map(|f| f.contact);
         let force = m.feet.map(|f| v3(&f.force));
+        let normal = m.feet.map(|f| v3(&f.surface_normal));
         let pos = m.feet.map(|f| v3(&f.contact_point));
-        self.writer.write(t, &GrfSample::new(contact, force, pos))?;
-        let cone = m.feet.map(|f| if f.contact { sim::cone_use(&f.force, self.mu) } else { None });
+        self.writer.write(t, &GrfSample::new(contact, force, normal, pos))?;
+        let cone = self.cone_use(m);
         self.writer.write(t, &ConeSample::new(self.mu, contact, cone))?;
         self.writer.write(t, &ThrustSample::new(v3(&applied.thrust), self.weight_n))?;
         let flat = |j: &sim::LegJoints| -> [f64; 12] { core::array::from_fn(|i| j[i / 3][i % 3]) };
@@ -118,6 +135,7 @@ impl Recorder {
     ) -> Result<(), wairlog::Error> {
         let poses = plant.body_poses();
         let g = plant.geometry();
+        let cone_use = self.cone_use(m);
         let f = &mut self.scene;
         f.body = Pose::from_position_matrix(v3(&m.position), &rows(&m.rotation));
         for (i, (link, pose)) in f.links.iter_mut().zip(poses.iter()).enumerate() {
@@ -132,7 +150,7 @@ impl Recorder {
         f.feet = m.feet.map(|ft| v3(&ft.position));
         f.contact = m.feet.map(|ft| ft.contact);
         f.grf = m.feet.map(|ft| v3(&ft.force));
-        f.cone_use = m.feet.map(|ft| if ft.contact { sim::cone_use(&ft.force, self.mu) } else { None });
+        f.cone_use = cone_use;
         f.thrust = v3(&applied.thrust);
         f.planned_path.clear();
         if let Some(plan) = plan {
@@ -207,4 +225,42 @@ pub fn write_mpc(
     buf.thrust.clear();
     buf.thrust.extend(plan.u.iter().map(|u| Point::from(v3(&hrom::layout::thrust(u)))));
     writer.write(ns, &*buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::terrain::Terrain;
+    use sim::{ModelError, PlantConfig};
+
+    #[test]
+    fn cone_use_is_logged_on_the_surface_and_with_the_friction_under_each_foot() {
+        // flat, then 45°, with μ = 0.5 on the 45° facet's first 0.5 m
+        let terrain = Terrain::from_segments(&[[0.0, 0.6], [45.0, 3.0]])
+            .and_then(|t| t.with_friction_patch(0.6, 0.5, 0.5))
+            .expect("terrain");
+        let plant =
+            Plant::with_model(PlantConfig::default(), terrain, &ModelError::default()).expect("plant");
+        let dir = std::env::temp_dir().join(format!("wair-recorder-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let writer = LogWriter::create(dir.join("cone.mcap")).expect("writer");
+        let rec = Recorder::new(writer, &plant, 1.0);
+        let facets = plant.terrain().facets();
+        let mut m = Measurement::default();
+        for (leg, foot) in m.feet.iter_mut().enumerate() {
+            // leg 0 on the flat, 1–3 on the 45° facet's patch: 4 N along its normal, 3 N across
+            let k = usize::from(leg > 0);
+            let f = &facets[k];
+            foot.contact = true;
+            foot.segment = k;
+            foot.set_force(f.normal * 4.0 + f.dir * 3.0, &f.normal);
+        }
+        let cone = rec.cone_use(&m);
+        assert_eq!(cone[0], Some(0.75)); // on the S plane: exactly |f_t| / (μ f_n)
+        for c in &cone[1..] {
+            let c = c.expect("loaded");
+            assert!((c - 3.0 / (0.5 * 4.0)).abs() < 1e-12, "{c}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
