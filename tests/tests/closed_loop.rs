@@ -136,8 +136,8 @@ fn climbs_a_wall_and_an_overhang() {
 }
 
 /// The thrust-less recipe (`configs/thrustless.toml`) with the estimator: 2 m within 1 cm of slip
-/// per stance at 0° and 20° (measured 2.29 / 9.65 mm — 20° is close to the bound); at 30° and 38°
-/// it still climbs the 2 m without a fall, but one front foot drags 59 / 47 mm per stance (README,
+/// per stance at 0° and 20° (measured 2.42 / 9.76 mm — 20° is close to the bound); at 30° and 38°
+/// it still climbs the 2 m without a fall, but one front foot drags 59 / 48 mm per stance (README,
 /// "Thrusters off"; the cause: the next test but one) — the claim guarded there is the climb, not
 /// the slip.
 #[test]
@@ -177,7 +177,7 @@ fn thrustless_recipe_in_truth_mode_at_30_degrees() {
 /// within 1–2 ms, the encoders' α–β tracker (60 Hz) follows in ≈ 10 ms, and the recipe's stance
 /// damping acts on rates that still say "descending" — the foot slides from its first
 /// millisecond down. With joint drives that report their rates (`[sensors] joint_rates = true`,
-/// σ 0.01 rad/s) the same recipe holds 30° within 1 cm (measured 5.9 mm at seed 0, 2.8 mm at
+/// σ 0.01 rad/s) the same recipe holds 30° within 1 cm (measured 3.5 mm at seed 0, 3.9 mm at
 /// seed 1, against 59.4 mm on the encoders; README, "Thrusters off").
 #[test]
 fn thrustless_recipe_with_drive_reported_joint_rates_at_30_degrees() {
@@ -230,7 +230,7 @@ fn thrusters_off_steep_slope_fails() {
 }
 
 /// The thrust-less limit follows the friction: with μ = 0.6 (atan μ = 31°) the recipe with
-/// μ_plan = 0.85 μ climbs 25° (measured slip 3.8 mm) and fails at 35° (slid 0.3 m).
+/// μ_plan = 0.85 μ climbs 25° (measured slip 4.9 mm) and fails at 35° (slid 0.3 m).
 #[test]
 fn thrustless_limit_follows_friction() {
     let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();

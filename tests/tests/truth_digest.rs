@@ -7,7 +7,7 @@
 //! Two things did change on purpose and are pinned here to their old values: the stance damping
 //! (default 0.15 now, 0.3 then — `leg_control.kd_stance`) and the terrain settings, default since
 //! the foothold map and the touchdown seek (each foot's cone about the plane, the stance started
-//! on the schedule: `configs/single-plane.toml`). The summaries
+//! on the schedule: `configs/single-plane.toml`, laid over the thrust-less recipe too). The summaries
 //! below were recorded with `wair-cli simulate --quiet --no-log` at `74efdd5`. (The switch of the
 //! knee-leg trigonometry from the platform's libm to the `libm` crate, one commit earlier, moved
 //! these numbers by at most 1.5e-12 relative at 0–90° and 1.5e-8 at 135°; see that commit.)
@@ -69,11 +69,30 @@ fn check(name: &str, mut sc: Scenario, recorded: &str) {
     assert!(out.is_empty(), "{name} differs from 74efdd5:\n{}", out.join("\n"));
 }
 
+/// TOML `base` with every key of `over` set over it (tables merged key by key).
+fn overlay(base: &str, over: &str) -> String {
+    fn merge(a: &mut toml::Table, b: toml::Table) {
+        for (k, v) in b {
+            match (a.get_mut(&k), v) {
+                (Some(toml::Value::Table(x)), toml::Value::Table(y)) => merge(x, y),
+                (_, v) => {
+                    a.insert(k, v);
+                }
+            }
+        }
+    }
+    let mut a: toml::Table = base.parse().expect("base TOML");
+    merge(&mut a, over.parse().expect("overlay TOML"));
+    toml::to_string(&a).expect("merged TOML")
+}
+
 #[test]
 fn truth_mode_reproduces_the_closed_loop_before_the_onboard_controller() {
-    // the defaults of then, and the thrust-less recipe, which pins them itself
-    let plane = Scenario::from_toml(include_str!("../../configs/single-plane.toml")).unwrap();
-    let recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
+    // the defaults of then: the single plane, alone and laid over the thrust-less recipe
+    let single_plane = include_str!("../../configs/single-plane.toml");
+    let plane = Scenario::from_toml(single_plane).unwrap();
+    let recipe =
+        Scenario::from_toml(&overlay(include_str!("../../configs/thrustless.toml"), single_plane)).unwrap();
     std::thread::scope(|s| {
         s.spawn(|| check("45deg", plane.clone(), S45));
         s.spawn(|| check("135deg", Scenario { slope_deg: 135.0, ..plane.clone() }, S135));
