@@ -1,8 +1,8 @@
 //! `wair-cli simulate` and `sweep`: closed-loop runs.
 //!
 //! Output paths follow the policy of [`outfile`] (regular files replaced atomically, links
-//! followed, `-`, FIFOs and devices written directly). With the log or the summary on stdout the
-//! results table goes to stderr.
+//! followed, `-`, FIFOs and devices written directly). With the log, the summary or the
+//! per-stance CSV on stdout the results table goes to stderr.
 use crate::args::{self, GaitArg};
 use crate::config::run_error;
 use crate::InputError;
@@ -145,6 +145,10 @@ pub struct SimulateArgs {
     /// Summary JSON path (default `wair-<slope>deg.summary.json`); `-` prints it on stdout.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Per-stance CSV path (every stance: foot, terrain segment, touchdown time and point, slip,
+    /// peak cone use); `-` prints it on stdout. Default: none.
+    #[arg(long)]
+    stances: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -180,8 +184,11 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     if a.summary.is_some() {
         s.output.summary = a.summary.clone();
     }
+    if a.stances.is_some() {
+        s.output.stances = a.stances.clone();
+    }
     s.validate().map_err(run_error)?;
-    // the log or the summary on stdout: the table goes to stderr
+    // the log, the summary or the stances on stdout: the table goes to stderr
     let table_out = table_output(&s)?;
     let live = if a.live { Some(start_live(&a, &s)?) } else { None };
     let flag = interrupt_flag();
@@ -217,6 +224,9 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         text.push_str(&format!("  log                    {}\n", shown(p)));
     }
     text.push_str(&format!("  summary                {}\n", shown(&s.summary_path())));
+    if let Some(p) = &s.output.stances {
+        text.push_str(&format!("  stances                {}\n", shown(p)));
+    }
     table_out(&text)?;
     if out.summary.end == "interrupted" {
         return Err(anyhow::anyhow!("interrupted"));
@@ -224,14 +234,18 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// Where the results table goes: stdout, or stderr when the log or the summary is written to
-/// stdout; both on stdout is refused (exit code 2).
+/// Where the results table goes: stdout, or stderr when the log, the summary or the stances are
+/// written to stdout; two of them on stdout is refused (exit code 2).
 pub(crate) fn table_output(s: &Scenario) -> Result<fn(&str) -> Result<()>> {
-    let on_stdout: Vec<&str> = [("--log", s.mcap_path()), ("--summary", Some(s.summary_path()))]
-        .into_iter()
-        .filter(|(_, p)| p.as_deref().is_some_and(outfile::is_stdout))
-        .map(|(flag, _)| flag)
-        .collect();
+    let on_stdout: Vec<&str> = [
+        ("--log", s.mcap_path()),
+        ("--summary", Some(s.summary_path())),
+        ("--stances", s.output.stances.clone()),
+    ]
+    .into_iter()
+    .filter(|(_, p)| p.as_deref().is_some_and(outfile::is_stdout))
+    .map(|(flag, _)| flag)
+    .collect();
     if on_stdout.len() > 1 {
         let msg = format!("{} both write to stdout; send one of them to a file", on_stdout.join(" and "));
         return Err(InputError(msg).into());

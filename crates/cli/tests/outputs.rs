@@ -200,3 +200,61 @@ fn sweep_and_report_outputs_follow_the_policy() {
         assert!(stderr(&o).contains("--out -: a directory is needed"), "{}", stderr(&o));
     }
 }
+
+/// `--stances`: one CSV row per stance of the summary, the largest slip the summary's; on stdout
+/// it moves the table to stderr, together with the summary on stdout it is refused (exit 2), and
+/// an unwritable path is refused before the run (exit 1, naming the path).
+#[test]
+fn stances_csv_has_every_stance_of_the_summary() {
+    let d = scratch("stances");
+    let o = wair(
+        &[
+            "simulate",
+            "--quiet",
+            "--duration",
+            "1.0",
+            "--no-log",
+            "--summary",
+            "s.json",
+            "--stances",
+            "st.csv",
+        ],
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary_json(&std::fs::read(d.join("s.json")).unwrap());
+    let csv = std::fs::read_to_string(d.join("st.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != col("name"))
+                .map(|(_, v)| v.parse::<f64>().expect("a number"))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len() as u64, s["stances"].as_u64().unwrap());
+    // the columns after `name` shift by one in the parsed rows
+    let slip = col("max_slip_mm") - 1;
+    let worst = rows.iter().map(|r| r[slip]).fold(0.0, f64::max);
+    let want = s["max_slip_m"].as_f64().unwrap() * 1e3;
+    assert!((worst - want).abs() < 1e-3, "CSV {worst} mm, summary {want} mm");
+    assert!(rows.iter().all(|r| r[col("leg")] < 4.0 && r[col("t_end_s") - 1] >= r[col("t_start_s") - 1]));
+
+    let o = wair(&[&SHORT[..], &["--stances", "-"]].concat(), &d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("leg,name,segment,"));
+    assert!(stderr(&o).contains("max slip"), "the table is not on stderr: {}", stderr(&o));
+
+    let o = wair(&[&SHORT[..], &["--stances", "-", "--summary", "-"]].concat(), &d);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--stances"), "{}", stderr(&o));
+
+    let target = d.join("missing-dir").join("st.csv");
+    let o = wair(&[&SHORT[..], &["--stances", target.to_str().unwrap()]].concat(), &d);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stances") && stderr(&o).contains("missing-dir"), "{}", stderr(&o));
+}

@@ -39,6 +39,8 @@ pub struct StanceRecord {
     pub peak_cone_use: f64,
     /// Terrain segment of the touchdown.
     pub segment: usize,
+    /// Touchdown point: the ball centre at the first step in contact, S (m).
+    pub touchdown: Vector3<f64>,
 }
 
 /// What a run did on one terrain segment (the COM over it, or a foot on it).
@@ -201,6 +203,7 @@ impl Metrics {
             final_slip: s.last_slip,
             peak_cone_use: s.peak_cone_use,
             segment: s.segment,
+            touchdown: s.touchdown,
         });
     }
 

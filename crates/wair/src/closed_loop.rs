@@ -60,6 +60,7 @@ pub fn run(scenario: &Scenario, hooks: &RunHooks) -> Result<RunOutput, RunError>
     let summary_path = scenario.summary_path();
     // Fail early on an unwritable summary path, before any simulation time is spent.
     outfile::check(&summary_path)?;
+    check_stances_path(scenario)?;
     let writer = match scenario.mcap_path() {
         // Live view: the writer logs into the server's context and paces itself.
         Some(p) => Some(LogWriter::create_with(
@@ -199,7 +200,18 @@ fn simulate(
         end: &end,
         robustness,
     };
+    if let Some(p) = &sc.output.stances {
+        crate::stances::write(p, &metrics, &plant)?;
+    }
     Ok((Summary::assemble(record), end))
+}
+
+/// Fails early on an unwritable `[output] stances` path.
+pub(crate) fn check_stances_path(sc: &Scenario) -> Result<(), RunError> {
+    match &sc.output.stances {
+        Some(p) => outfile::check(p).map(|_| ()).map_err(RunError::Stances),
+        None => Ok(()),
+    }
 }
 
 /// When a run ends, judged after every physics step on the plant's truth (the in-process loop

@@ -168,6 +168,9 @@ pub enum RunError {
     /// Writing the summary failed (the error names the path).
     #[error("summary: {0}")]
     Summary(#[from] outfile::Error),
+    /// Writing the per-stance CSV (`[output] stances`) failed (the error names the path).
+    #[error("stances: {0}")]
+    Stances(outfile::Error),
     /// A number of an output (the summary, a reply of `wair-cli control`) came out NaN or
     /// infinite; it is not written.
     #[error("non-finite output: {0}")]

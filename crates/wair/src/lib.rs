@@ -31,6 +31,7 @@ pub mod recorder;
 pub mod remote;
 pub mod scenario;
 mod scenario_file;
+pub mod stances;
 pub mod stepper;
 pub mod summary;
 

@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 use sim::{Measurement, Plant, PlantInput};
 use wairlog::{
     BodySample, ConeSample, EstimateSample, GrfSample, JointSample, LinkShape, LinkVisual, LogWriter,
-    MpcSample, PlanSample, Point, Pose, SceneFrame, ThrustSample,
+    MpcSample, PlanSample, Point, Pose, SceneFrame, ThrustSample, LEG_NAMES,
 };
 
 fn v3(v: &Vector3<f64>) -> [f64; 3] {
@@ -20,8 +20,6 @@ pub fn rpy(r: &Matrix3<f64>) -> [f64; 3] {
     let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
     [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])]
 }
-
-const LEG_NAMES: [&str; 4] = ["FR", "FL", "HR", "HL"];
 
 /// Writes the series and scene of a run at the configured rates.
 pub struct Recorder {

@@ -141,6 +141,7 @@ pub fn run<R: BufRead, W: Write>(
     let summary_path = scenario.summary_path();
     // fail early on an unwritable summary path, before any simulation time is spent
     outfile::check(&summary_path)?;
+    crate::closed_loop::check_stances_path(scenario)?;
     let writer_log = match scenario.mcap_path() {
         Some(p) => Some(LogWriter::create_with(
             &p,
@@ -304,5 +305,8 @@ fn simulate<R: BufRead, W: Write>(
             ..Default::default()
         },
     };
+    if let Some(p) = &sc.output.stances {
+        crate::stances::write(p, &metrics, &plant)?;
+    }
     Ok((Summary::assemble(record), end))
 }

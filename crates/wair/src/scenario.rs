@@ -88,6 +88,9 @@ pub struct OutputConfig {
     pub mcap: Option<PathBuf>,
     /// Summary JSON path. Default `wair-<slope>deg.summary.json`.
     pub summary: Option<PathBuf>,
+    /// Per-stance CSV path ([`crate::stances`]: every stance's foot, touchdown, slip and cone
+    /// use). Default: none written.
+    pub stances: Option<PathBuf>,
     /// Write no MCAP log. Default false.
     pub no_log: bool,
     /// Rate of the 3D scene in the log (Hz). Default 25.

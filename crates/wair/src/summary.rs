@@ -108,7 +108,8 @@ pub struct Summary {
     /// Sensor frames (or references) the onboard controller rejected; each held the previous
     /// command (–).
     pub rejected_frames: u64,
-    /// The three stances that slipped most (where to look in the log).
+    /// The three stances that slipped most (where to look in the log); every stance:
+    /// `[output] stances` ([`crate::stances`]).
     pub worst_stances: Vec<StanceSlip>,
     /// The terrain's segments `[angle_deg, length_m]` (empty: the infinite slope of `slope_deg`).
     pub terrain: Vec<[f64; 2]>,
