@@ -139,8 +139,7 @@ fn simulate(
     let dt = plant.dt();
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
-    let mut metrics =
-        Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect());
+    let mut metrics = metrics_for(sc, &plant);
     let mut steps: u64 = 0;
     let start = *plant.measurement();
     let rule = EndRule::new(sc, &plant);
@@ -204,6 +203,13 @@ fn simulate(
         crate::stances::write(p, &metrics, &plant)?;
     }
     Ok((Summary::assemble(record), end))
+}
+
+/// The metrics of a run on `plant` (the in-process loop and the one driven over pipes share
+/// it): the plant's μ, each terrain segment's own where it has one, stances released after 3
+/// steps without contact.
+pub(crate) fn metrics_for(sc: &Scenario, plant: &Plant) -> Metrics {
+    Metrics::new(sc.mu, 3).with_segment_mu(plant.terrain().facets().iter().map(|f| f.mu).collect())
 }
 
 /// Fails early on an unwritable `[output] stances` path.

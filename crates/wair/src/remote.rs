@@ -19,7 +19,7 @@ use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::summary::{EstimatorRecord, RunRecord, Summary, TickStats};
 use crate::RunError;
-use sim::{EstimateErrors, Metrics, Plant, PlantInput, SensorModel};
+use sim::{EstimateErrors, Plant, PlantInput, SensorModel};
 use std::io::{BufRead, Write};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
@@ -220,7 +220,7 @@ fn simulate<R: BufRead, W: Write>(
     };
     let series_every = ((1.0 / (sc.output.series_hz() * dt)).round() as u64).max(1);
     let scene_every = ((1.0 / (sc.output.scene_hz() * dt)).round() as u64).max(1);
-    let mut metrics = Metrics::new(sc.mu, 3);
+    let mut metrics = crate::closed_loop::metrics_for(sc, &plant);
     let mut stats = TickStats::default();
     let mut init_ms = 0.0;
     let mut steps: u64 = 0;
