@@ -342,6 +342,9 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             s.output.mcap =
                 if base.output.no_log { None } else { Some(a.out.join(format!("{}.mcap", s.stem()))) };
             s.output.summary = Some(a.out.join(format!("{}.summary.json", s.stem())));
+            // a per-stance CSV asked for in the config: one per run beside its summary
+            s.output.stances =
+                base.output.stances.as_ref().map(|_| a.out.join(format!("{}.stances.csv", s.stem())));
             s
         })
         .collect();

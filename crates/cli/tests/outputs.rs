@@ -253,6 +253,19 @@ fn stances_csv_has_every_stance_of_the_summary() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--stances"), "{}", stderr(&o));
 
+    // a sweep writes one beside each run's summary when the config asks for one
+    std::fs::write(d.join("st.toml"), "[output]\nstances = \"one.csv\"\n").unwrap();
+    let o = wair(
+        &["sweep", "--config", "st.toml", "--slopes", "0,10", "--duration", "0.3", "--jobs", "1", "--no-log"],
+        &d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for slope in [0, 10] {
+        let csv = std::fs::read_to_string(d.join("sweep").join(format!("wair-{slope}deg.stances.csv")));
+        assert!(csv.is_ok_and(|c| c.starts_with("leg,name,")), "{slope}°: no per-run CSV");
+    }
+    assert!(!d.join("one.csv").exists());
+
     let target = d.join("missing-dir").join("st.csv");
     let o = wair(&[&SHORT[..], &["--stances", target.to_str().unwrap()]].concat(), &d);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));

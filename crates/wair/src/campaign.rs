@@ -321,6 +321,8 @@ impl Campaign {
         s.output.no_log = !self.spec.log;
         s.output.mcap = self.spec.log.then(|| dir.join("logs").join(format!("{}.mcap", run.id)));
         s.output.summary = Some(dir.join("work").join(format!("{}.summary.json", run.id)));
+        // runs are scored by their summaries; no per-stance CSV (one path would be shared)
+        s.output.stances = None;
         s
     }
 }

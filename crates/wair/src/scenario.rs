@@ -89,7 +89,8 @@ pub struct OutputConfig {
     /// Summary JSON path. Default `wair-<slope>deg.summary.json`.
     pub summary: Option<PathBuf>,
     /// Per-stance CSV path ([`crate::stances`]: every stance's foot, touchdown, slip and cone
-    /// use). Default: none written.
+    /// use). Default: none written. A sweep writes `<out>/<stem>.stances.csv` per run when it is
+    /// set; a campaign writes none.
     pub stances: Option<PathBuf>,
     /// Write no MCAP log. Default false.
     pub no_log: bool,
