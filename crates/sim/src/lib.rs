@@ -54,7 +54,7 @@ pub use disturbance::{DisturbanceConfig, Disturbances, ModelError, TimingFault};
 pub use error::SimError;
 pub use estimate_errors::{EstimateErrors, StepErrors};
 pub use hrom::kinematics::KneeLeg;
-pub use metrics::{cone_use, Metrics, StanceRecord, CONE_LIMIT};
+pub use metrics::{Metrics, StanceRecord, CONE_LIMIT};
 pub use plant::{control_on_truth, standing_reference};
 pub use plant::{BodyPose, FootState, LegJoints, Measurement, Plant, PlantInput};
 pub use sensors::{SensorConfig, SensorModel};

@@ -66,10 +66,18 @@ impl FootState {
     /// Friction-cone use `‖f_t‖ / (μ f_n)` of this foot's force on its local surface, or `None`
     /// for a light contact (`f_n` below [`crate::metrics::MIN_NORMAL_FORCE`]) or `μ ≤ 0`.
     pub fn cone_use(&self, mu: f64) -> Option<f64> {
-        let t = &self.tangential_force;
-        let f_t = if t.z == 0.0 { t.x.hypot(t.y) } else { t.norm() };
         (self.normal_force >= crate::metrics::MIN_NORMAL_FORCE && mu > 0.0)
-            .then(|| f_t / (mu * self.normal_force))
+            .then(|| self.tangential_magnitude() / (mu * self.normal_force))
+    }
+
+    /// `‖f_t‖` (N): on the S plane (`f_t.z = 0`) exactly `hypot(f_x, f_y)`.
+    pub fn tangential_magnitude(&self) -> f64 {
+        let t = &self.tangential_force;
+        if t.z == 0.0 {
+            t.x.hypot(t.y)
+        } else {
+            t.norm()
+        }
     }
 }
 

@@ -11,16 +11,6 @@ pub const MIN_NORMAL_FORCE: f64 = 0.5;
 /// Cone use from which a contact counts as at the friction limit (sliding or about to).
 pub const CONE_LIMIT: f64 = 0.999;
 
-/// Friction-cone use `‖f_t‖ / (μ f_n)` of a contact force `f` (S frame, z normal), or `None` if
-/// `f_n < MIN_NORMAL_FORCE` or `μ ≤ 0`.
-pub fn cone_use(f: &Vector3<f64>, mu: f64) -> Option<f64> {
-    if f.z >= MIN_NORMAL_FORCE && mu > 0.0 {
-        Some(f.x.hypot(f.y) / (mu * f.z))
-    } else {
-        None
-    }
-}
-
 /// One completed stance of one foot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StanceRecord {
@@ -254,8 +244,13 @@ mod tests {
 
     #[test]
     fn cone_use_ignores_light_contacts() {
-        assert_eq!(cone_use(&Vector3::new(1.0, 0.0, 0.4), 1.0), None);
-        let c = cone_use(&Vector3::new(3.0, 4.0, 10.0), 1.0).unwrap();
+        let on_plane = |f: Vector3<f64>| {
+            let mut foot = crate::measurement::FootState::default();
+            foot.set_force(f, &Vector3::z());
+            foot
+        };
+        assert_eq!(on_plane(Vector3::new(1.0, 0.0, 0.4)).cone_use(1.0), None);
+        let c = on_plane(Vector3::new(3.0, 4.0, 10.0)).cone_use(1.0).unwrap();
         assert!((c - 0.5).abs() < 1e-15);
     }
 

@@ -3,8 +3,8 @@ use colloc::Plan;
 use nalgebra::{Matrix3, Vector3};
 use sim::{Measurement, Plant, PlantInput};
 use wairlog::{
-    BodySample, ConeSample, EstimateSample, GrfSample, JointSample, LinkShape, LinkVisual, LogWriter,
-    MpcSample, PlanSample, Point, Pose, SceneFrame, ThrustSample, LEG_NAMES,
+    BodySample, ConeSample, EstimateSample, FootGrf, GrfSample, JointSample, LinkShape, LinkVisual,
+    LogWriter, MpcSample, PlanSample, Point, Pose, SceneFrame, ThrustSample, LEG_NAMES,
 };
 
 fn v3(v: &Vector3<f64>) -> [f64; 3] {
@@ -19,6 +19,26 @@ fn rows(r: &Matrix3<f64>) -> [[f64; 3]; 3] {
 pub fn rpy(r: &Matrix3<f64>) -> [f64; 3] {
     let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
     [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])]
+}
+
+/// `/grf` of a measurement: each foot's force split about the surface under it, as the plant
+/// measured it ([`sim::FootState::set_force`]; on the S plane exactly `force[2]` and
+/// `‖(force[0], force[1])‖`).
+fn grf(m: &Measurement) -> GrfSample {
+    GrfSample {
+        feet: core::array::from_fn(|i| {
+            let f = &m.feet[i];
+            FootGrf {
+                leg: LEG_NAMES[i].to_owned(),
+                contact: f.contact,
+                force: v3(&f.force),
+                surface_normal: v3(&f.surface_normal),
+                normal: f.normal_force,
+                tangential: f.tangential_magnitude(),
+                position: v3(&f.contact_point),
+            }
+        }),
+    }
 }
 
 /// Writes the series and scene of a run at the configured rates.
@@ -104,10 +124,7 @@ impl Recorder {
     pub fn series(&mut self, m: &Measurement, applied: &PlantInput) -> Result<(), wairlog::Error> {
         let t = wairlog::ns_from_secs(m.t);
         let contact = m.feet.map(|f| f.contact);
-        let force = m.feet.map(|f| v3(&f.force));
-        let normal = m.feet.map(|f| v3(&f.surface_normal));
-        let pos = m.feet.map(|f| v3(&f.contact_point));
-        self.writer.write(t, &GrfSample::new(contact, force, normal, pos))?;
+        self.writer.write(t, &grf(m))?;
         let cone = self.cone_use(m);
         self.writer.write(t, &ConeSample::new(self.mu, contact, cone))?;
         self.writer.write(t, &ThrustSample::new(v3(&applied.thrust), self.weight_n))?;
@@ -232,7 +249,7 @@ mod tests {
     use sim::{ModelError, PlantConfig};
 
     #[test]
-    fn cone_use_is_logged_on_the_surface_and_with_the_friction_under_each_foot() {
+    fn grf_and_cone_use_are_logged_on_the_surface_and_with_the_friction_under_each_foot() {
         // flat, then 45°, with μ = 0.5 on the 45° facet's first 0.5 m
         let terrain = Terrain::from_segments(&[[0.0, 0.6], [45.0, 3.0]])
             .and_then(|t| t.with_friction_patch(0.6, 0.5, 0.5))
@@ -252,6 +269,15 @@ mod tests {
             foot.contact = true;
             foot.segment = k;
             foot.set_force(f.normal * 4.0 + f.dir * 3.0, &f.normal);
+        }
+        // /grf: the parts about each foot's own surface
+        let g = grf(&m);
+        assert_eq!(g.feet[0].normal, m.feet[0].force.z);
+        assert_eq!(g.feet[0].tangential, m.feet[0].force.x.hypot(m.feet[0].force.y));
+        for foot in &g.feet[1..] {
+            assert!((foot.normal - 4.0).abs() < 1e-12, "{}", foot.normal);
+            assert!((foot.tangential - 3.0).abs() < 1e-12, "{}", foot.tangential);
+            assert_eq!(foot.surface_normal, v3(&facets[1].normal));
         }
         let cone = rec.cone_use(&m);
         assert_eq!(cone[0], Some(0.75)); // on the S plane: exactly |f_t| / (μ f_n)

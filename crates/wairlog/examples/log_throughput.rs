@@ -27,15 +27,7 @@ fn main() -> Result<(), wairlog::Error> {
         let ns = ns_from_secs(t);
         let x = 0.15 * t;
         let c = k % 500 < 250;
-        w.write(
-            ns,
-            &GrfSample::new(
-                [c, !c, !c, c],
-                [[1.0, 2.0, 30.0 + t]; 4],
-                [[0.0, 0.0, 1.0]; 4],
-                [[x, 0.0, 0.0]; 4],
-            ),
-        )?;
+        w.write(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0 + t]; 4], [[x, 0.0, 0.0]; 4]))?;
         w.write(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)]))?;
         w.write(ns, &ThrustSample::new([-30.0, 0.0, 10.0 + t], 62.0))?;
         w.write(ns, &JointSample::new([t; 12], [0.5; 12], [1.5; 12]))?;

@@ -53,28 +53,19 @@ pub struct GrfSample {
 }
 
 impl GrfSample {
-    /// From per-foot contact flags, forces (N, S), unit normals of the surface under each foot
-    /// (S) and foot positions (m, S); fills the leg names, normal and tangential parts. With the
-    /// normal `[0, 0, 1]` the parts are exactly `force[2]` and `‖(force[0], force[1])‖`.
-    pub fn new(contact: [bool; 4], force: [Vec3; 4], normal: [Vec3; 4], position: [Vec3; 4]) -> Self {
-        let foot = |i: usize| {
-            let (f, n) = (force[i], normal[i]);
-            let (f_n, f_t) = if n == [0.0, 0.0, 1.0] {
-                (f[2], f[0].hypot(f[1]))
-            } else {
-                let f_n = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
-                let t = [f[0] - n[0] * f_n, f[1] - n[1] * f_n, f[2] - n[2] * f_n];
-                (f_n, (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt())
-            };
-            FootGrf {
-                leg: LEG_NAMES[i].to_owned(),
-                contact: contact[i],
-                force: f,
-                surface_normal: n,
-                normal: f_n,
-                tangential: f_t,
-                position: position[i],
-            }
+    /// From per-foot contact flags, forces (N, S) and foot positions (m, S), every foot on the S
+    /// plane (a single slope): fills the leg names, `surface_normal = [0, 0, 1]`, `normal =
+    /// force[2]` and `tangential = ‖(force[0], force[1])‖`. A foot on a terrain segment of its
+    /// own gets its parts from the caller, who knows its surface (a [`FootGrf`] of its own).
+    pub fn new(contact: [bool; 4], force: [Vec3; 4], position: [Vec3; 4]) -> Self {
+        let foot = |i: usize| FootGrf {
+            leg: LEG_NAMES[i].to_owned(),
+            contact: contact[i],
+            force: force[i],
+            surface_normal: [0.0, 0.0, 1.0],
+            normal: force[i][2],
+            tangential: force[i][0].hypot(force[i][1]),
+            position: position[i],
         };
         Self { feet: [foot(0), foot(1), foot(2), foot(3)] }
     }
@@ -354,21 +345,6 @@ mod tests {
         let mut out = Vec::new();
         foxglove_problems(&v, T::TOPIC, &mut out);
         out
-    }
-
-    #[test]
-    fn grf_parts_are_taken_about_the_surface_under_the_foot() {
-        // FR on the S plane, FL on a facet tilted 45° about y (a crest seen from the slope's
-        // frame): the same force reads as its own normal and tangential parts on each.
-        let (c, s) = (core::f64::consts::FRAC_1_SQRT_2, core::f64::consts::FRAC_1_SQRT_2);
-        let n45 = [-s, 0.0, c];
-        let f = [3.0 * c - 4.0 * s, 0.0, 3.0 * s + 4.0 * c]; // 4 N along n45, 3 N across it
-        let g = GrfSample::new([true; 4], [f; 4], [[0.0, 0.0, 1.0], n45, n45, n45], [[0.0; 3]; 4]);
-        assert_eq!(g.feet[0].normal, f[2]);
-        assert_eq!(g.feet[0].tangential, f[0].hypot(f[1]));
-        assert!((g.feet[1].normal - 4.0).abs() < 1e-12, "{}", g.feet[1].normal);
-        assert!((g.feet[1].tangential - 3.0).abs() < 1e-12, "{}", g.feet[1].tangential);
-        assert_eq!(g.feet[1].surface_normal, n45);
     }
 
     #[test]

@@ -67,16 +67,8 @@ fn write_steps(w: &mut LogWriter, steps: u64) -> BTreeMap<&'static str, u64> {
         let t = k as f64 * 1e-3;
         let ns = ns_from_secs(t);
         let c = k % 250 < 125;
-        w.write(
-            ns,
-            &GrfSample::new(
-                [c, !c, !c, c],
-                [[1.0, 2.0, 30.0]; 4],
-                [[0.0, 0.0, 1.0]; 4],
-                [[0.1 * t, 0.0, 0.0]; 4],
-            ),
-        )
-        .unwrap();
+        w.write(ns, &GrfSample::new([c, !c, !c, c], [[1.0, 2.0, 30.0]; 4], [[0.1 * t, 0.0, 0.0]; 4]))
+            .unwrap();
         w.write(ns, &ConeSample::new(1.0, [c, !c, !c, c], [Some(0.4), None, None, Some(0.5)])).unwrap();
         w.write(ns, &ThrustSample::new([-30.0, 0.0, 10.0], 62.0)).unwrap();
         let q = [0.1 * k as f64; 12];

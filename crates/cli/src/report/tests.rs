@@ -62,7 +62,7 @@ fn synthetic_log(dir: &Path, slope_deg: f64, topics: Topics) -> PathBuf {
         let force: [[f64; 3]; 4] =
             std::array::from_fn(|i| if contact[i] { [-5.0, 0.0, 15.0 + 5.0 * s] } else { [0.0; 3] });
         if topics.grf {
-            w.write(ns, &GrfSample::new(contact, force, [[0.0, 0.0, 1.0]; 4], pos)).expect("grf");
+            w.write(ns, &GrfSample::new(contact, force, pos)).expect("grf");
         }
         if topics.joints {
             let a: [f64; 12] = std::array::from_fn(|j| 0.1 * j as f64 + 0.2 * s);
@@ -167,12 +167,7 @@ fn swings_are_split_at_contact() {
         .map(|k| {
             let c = !(5..15).contains(&k) && k != 20;
             let x = 0.01 * k as f64;
-            GrfSample::new(
-                [c; 4],
-                [[0.0; 3]; 4],
-                [[0.0, 0.0, 1.0]; 4],
-                [[x, 0.0, if c { 0.0 } else { 0.03 }]; 4],
-            )
+            GrfSample::new([c; 4], [[0.0; 3]; 4], [[x, 0.0, if c { 0.0 } else { 0.03 }]; 4])
         })
         .collect();
     let sw = contact::swings_of(&s, 0);
