@@ -69,20 +69,10 @@ fn check(name: &str, mut sc: Scenario, recorded: &str) {
     assert!(out.is_empty(), "{name} differs from 74efdd5:\n{}", out.join("\n"));
 }
 
-/// TOML `base` with every key of `over` set over it (tables merged key by key).
+/// TOML `base` with every key of `over` set over it ([`wair::scenario::overlay`]).
 fn overlay(base: &str, over: &str) -> String {
-    fn merge(a: &mut toml::Table, b: toml::Table) {
-        for (k, v) in b {
-            match (a.get_mut(&k), v) {
-                (Some(toml::Value::Table(x)), toml::Value::Table(y)) => merge(x, y),
-                (_, v) => {
-                    a.insert(k, v);
-                }
-            }
-        }
-    }
     let mut a: toml::Table = base.parse().expect("base TOML");
-    merge(&mut a, over.parse().expect("overlay TOML"));
+    wair::scenario::overlay(&mut a, over.parse().expect("overlay TOML"));
     toml::to_string(&a).expect("merged TOML")
 }
 

@@ -240,8 +240,9 @@ fn default_mpc() -> MpcSettings {
     m
 }
 
-/// Recursively replaces the entries of `base` by those of `top` (tables merge, values replace).
-pub(crate) fn overlay(base: &mut toml::Table, top: toml::Table) {
+/// Recursively replaces the entries of `base` by those of `top` (tables merge, values replace):
+/// how a scenario file lies over the defaults and a campaign's case and variant over its base.
+pub fn overlay(base: &mut toml::Table, top: toml::Table) {
     for (k, v) in top {
         match (base.get_mut(&k), v) {
             (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
