@@ -227,16 +227,34 @@ fn stances_csv_has_every_stance_of_the_summary() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"));
+    let lines: Vec<&str> = lines.collect();
+    // every column a number but `name`, and `control_lag_ms` (the last) empty for a contact the
+    // controller never took as a stance
+    let lag_col = col("control_lag_ms");
+    assert_eq!(lag_col, header.len() - 1);
     let rows: Vec<Vec<f64>> = lines
+        .iter()
         .map(|l| {
             l.split(',')
                 .enumerate()
-                .filter(|(i, _)| *i != col("name"))
+                .filter(|(i, _)| *i != col("name") && *i != lag_col)
                 .map(|(_, v)| v.parse::<f64>().expect("a number"))
                 .collect()
         })
         .collect();
     assert_eq!(rows.len() as u64, s["stances"].as_u64().unwrap());
+    let mut lags: Vec<f64> = lines
+        .iter()
+        .filter_map(|l| {
+            l.rsplit(',').next().filter(|v| !v.is_empty()).map(|v| v.parse::<f64>().expect("a lag"))
+        })
+        .collect();
+    lags.sort_by(f64::total_cmp);
+    assert!(!lags.is_empty(), "no stance the controller took");
+    let median = lags[((lags.len() - 1) as f64 * 0.5).round() as usize];
+    let p50 = s["control_lag_ms_p50"].as_f64().expect("control_lag_ms_p50");
+    // the CSV rounds to whole milliseconds
+    assert!((median - p50).abs() <= 0.5 + 1e-9, "CSV median {median} ms, summary {p50} ms");
     // the columns after `name` shift by one in the parsed rows
     let slip = col("max_slip_mm") - 1;
     let worst = rows.iter().map(|r| r[slip]).fold(0.0, f64::max);

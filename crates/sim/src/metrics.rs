@@ -31,6 +31,13 @@ pub struct StanceRecord {
     pub segment: usize,
     /// Touchdown point: the ball centre at the first step in contact, S (m).
     pub touchdown: Vector3<f64>,
+    /// The controller's stance against the touchdown (s): when its stance flags (those passed to
+    /// [`Metrics::update`]) took this foot minus `t_start`. Positive: the controller took the
+    /// foot after it was down — a touchdown seek waiting for its contact gate, or a foot that
+    /// met the ground before its planned stance; negative: the stance control began before the
+    /// foot was down (a foot landing late). `None`: the controller never took this contact as a
+    /// stance (a swing foot's scuff).
+    pub control_lag: Option<f64>,
 }
 
 /// What a run did on one terrain segment (the COM over it, or a foot on it).
@@ -58,6 +65,7 @@ struct OpenStance {
     last_slip: f64,
     peak_cone_use: f64,
     gap: usize,
+    control_lag: Option<f64>,
 }
 
 /// Accumulates the metrics of a run, one [`Metrics::update`] per physics step.
@@ -89,6 +97,8 @@ pub struct Metrics {
     pub at_limit: [u64; 2],
     thrust_sum: f64,
     samples: usize,
+    /// Per leg: since when the controller's stance flag has been set (s), `None` while clear.
+    stance_flag_since: [Option<f64>; N_LEGS],
 }
 
 impl Metrics {
@@ -109,6 +119,7 @@ impl Metrics {
             at_limit: [0; 2],
             thrust_sum: 0.0,
             samples: 0,
+            stance_flag_since: [None; N_LEGS],
         }
     }
 
@@ -120,9 +131,13 @@ impl Metrics {
     }
 
     /// Adds one step: `m` the measurement after the step, `applied` the input that was applied,
-    /// `planned_stance` the plan's contact flags at that step (for [`Self::at_limit`]).
+    /// `planned_stance` the controller's stance flags at that step (the plan's contact flags,
+    /// after a touchdown seek's: for [`Self::at_limit`] and [`StanceRecord::control_lag`]).
     #[allow(clippy::needless_range_loop)] // legs index parallel arrays
     pub fn update(&mut self, m: &Measurement, applied: &PlantInput, planned_stance: [bool; N_LEGS]) {
+        for (since, &on) in self.stance_flag_since.iter_mut().zip(&planned_stance) {
+            *since = if on { Some(since.unwrap_or(m.t)) } else { None };
+        }
         self.samples += 1;
         let thrust = applied.thrust.norm();
         self.thrust_sum += thrust;
@@ -149,12 +164,17 @@ impl Metrics {
                         self.at_limit[usize::from(planned_stance[leg])] += 1;
                     }
                 }
+                let flag = self.stance_flag_since[leg];
                 let s = self.open[leg].get_or_insert(OpenStance {
                     t_start: m.t,
                     segment: foot.segment,
                     touchdown: foot.position,
+                    control_lag: flag.map(|t0| t0 - m.t),
                     ..Default::default()
                 });
+                if s.control_lag.is_none() && flag.is_some() {
+                    s.control_lag = Some(m.t - s.t_start);
+                }
                 // displacement along the local surface (x, y of S on a single slope)
                 let dp = foot.position - s.touchdown;
                 let n = &foot.surface_normal;
@@ -194,7 +214,20 @@ impl Metrics {
             peak_cone_use: s.peak_cone_use,
             segment: s.segment,
             touchdown: s.touchdown,
+            control_lag: s.control_lag,
         });
+    }
+
+    /// Median and 90th percentile of [`StanceRecord::control_lag`] over the completed stances
+    /// the controller took (s); `None` without any.
+    pub fn control_lag_quantiles(&self) -> Option<(f64, f64)> {
+        let mut lags: Vec<f64> = self.stances.iter().filter_map(|s| s.control_lag).collect();
+        if lags.is_empty() {
+            return None;
+        }
+        lags.sort_by(f64::total_cmp);
+        let at = |q: f64| lags[((q * (lags.len() - 1) as f64).round() as usize).min(lags.len() - 1)];
+        Some((at(0.5), at(0.9)))
     }
 
     /// Closes the stances still open (call at the end of a run).
@@ -270,5 +303,32 @@ mod tests {
         mt.update(&m, &u, [true; 4]);
         assert_eq!(mt.stances.len(), 1);
         assert!((mt.stances[0].max_slip - 0.005).abs() < 1e-15);
+    }
+
+    /// Leg 0 touches down at 3 ms and the controller takes it at 7 ms (+4 ms); leg 1's stance
+    /// control begins at 1 ms and its foot lands at 6 ms (−5 ms); leg 2 scuffs the ground at
+    /// 2–3 ms in swing (never a stance of the controller's).
+    #[test]
+    fn control_lag_is_the_controllers_stance_against_the_touchdown() {
+        let mut mt = Metrics::new(1.0, 2);
+        let mut m = Measurement::default();
+        let u = PlantInput::default();
+        for k in 1..=12 {
+            m.t = k as f64 * 1e-3;
+            m.feet[0].contact = k >= 3;
+            m.feet[1].contact = k >= 6;
+            m.feet[2].contact = (2..=3).contains(&k);
+            mt.update(&m, &u, [k >= 7, k >= 1, false, false]);
+        }
+        mt.finish();
+        let lag = |leg: usize| mt.stances.iter().find(|s| s.leg == leg).map(|s| s.control_lag);
+        let near = |a: Option<Option<f64>>, b: f64| a.flatten().is_some_and(|a| (a - b).abs() < 1e-12);
+        assert!(near(lag(0), 4e-3), "{:?}", lag(0));
+        assert!(near(lag(1), -5e-3), "{:?}", lag(1));
+        assert_eq!(lag(2), Some(None));
+        let (p50, p90) = mt.control_lag_quantiles().unwrap();
+        // two lags: the median rounds up to the second of them
+        assert!((p50 - 4e-3).abs() < 1e-12, "{p50}");
+        assert!((p90 - 4e-3).abs() < 1e-12, "{p90}");
     }
 }

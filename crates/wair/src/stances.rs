@@ -6,7 +6,9 @@
 //! touchdown and its angle, touchdown and lift-off time, the touchdown point (ball centre, S₀ —
 //! the plant's frame, that of the first segment) and its arc length along the profile, the
 //! largest and the final tangential displacement from it along the surface (the summary's slip),
-//! and the stance's peak friction-cone use. Measured in the plant (truth), like every metric.
+//! the stance's peak friction-cone use, and when the controller took the foot against its
+//! touchdown ([`sim::StanceRecord::control_lag`], ms; empty for a contact it never took as a
+//! stance). Measured in the plant (truth), like every metric.
 use crate::error::RunError;
 use sim::{Metrics, Plant};
 use std::fmt::Write as _;
@@ -15,7 +17,7 @@ use wairlog::LEG_NAMES;
 
 /// The CSV header.
 pub const HEADER: &str = "leg,name,segment,angle_deg,t_start_s,t_end_s,touchdown_x_m,touchdown_y_m,\
-touchdown_z_m,touchdown_arc_m,max_slip_mm,final_slip_mm,peak_cone_use";
+touchdown_z_m,touchdown_arc_m,max_slip_mm,final_slip_mm,peak_cone_use,control_lag_ms";
 
 /// The stances of `metrics` (finished: [`Metrics::finish`]) on `plant`'s terrain as CSV text.
 pub fn to_csv(metrics: &Metrics, plant: &Plant) -> String {
@@ -27,9 +29,10 @@ pub fn to_csv(metrics: &Metrics, plant: &Plant) -> String {
         let angle = terrain.facets().get(s.segment).map_or(plant.slope(), |f| f.angle).to_degrees();
         let p = &s.touchdown;
         let arc = terrain.locate(p).s;
+        let lag = s.control_lag.map_or(String::new(), |l| format!("{:.0}", l * 1e3));
         let _ = writeln!(
             out,
-            "{},{},{},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.4}",
+            "{},{},{},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.4},{}",
             s.leg,
             LEG_NAMES[s.leg % 4],
             s.segment,
@@ -42,7 +45,8 @@ pub fn to_csv(metrics: &Metrics, plant: &Plant) -> String {
             arc,
             s.max_slip * 1e3,
             s.final_slip * 1e3,
-            s.peak_cone_use
+            s.peak_cone_use,
+            lag
         );
     }
     out

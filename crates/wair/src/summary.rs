@@ -87,6 +87,13 @@ pub struct Summary {
     pub peak_torque_per_leg_nm: [f64; 4],
     /// Number of completed stances measured.
     pub stances: usize,
+    /// Median and 90th percentile over the stances of when the controller took the foot
+    /// against its touchdown (ms; [`sim::StanceRecord::control_lag`]: positive late — a touchdown
+    /// seek's gate, a foot down before its planned stance —, negative the stance control
+    /// before the foot was down); `null` without stances.
+    pub control_lag_ms_p50: Option<f64>,
+    /// See `control_lag_ms_p50`.
+    pub control_lag_ms_p90: Option<f64>,
     /// Counts of MPC statuses by name.
     pub mpc_status_counts: std::collections::BTreeMap<String, u64>,
     /// What the controller knew: `kf` (the onboard estimator on the sensor frames, default) or
@@ -285,6 +292,9 @@ impl Summary {
             peak_cone_use_per_leg: m.peak_cone_use,
             peak_torque_per_leg_nm: m.peak_torque.map(|t| t.amax()),
             stances: m.stances.len(),
+            // whole physics steps apart: to the microsecond, without the times' round-off
+            control_lag_ms_p50: m.control_lag_quantiles().map(|(p50, _)| (p50 * 1e6).round() / 1e3),
+            control_lag_ms_p90: m.control_lag_quantiles().map(|(_, p90)| (p90 * 1e6).round() / 1e3),
             mpc_status_counts: stats.statuses.clone(),
             estimator: sc.estimator.name().into(),
             velocity_rmse_mps: errors.map(|e| e.velocity_rmse()),
