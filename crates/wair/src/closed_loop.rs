@@ -199,10 +199,7 @@ fn simulate(
         end: &end,
         robustness,
     };
-    if let Some(p) = &sc.output.stances {
-        crate::stances::write(p, &metrics, &plant)?;
-    }
-    Ok((Summary::assemble(record), end))
+    Ok((record.finish()?, end))
 }
 
 /// The metrics of a run on `plant` (the in-process loop and the one driven over pipes share

@@ -305,8 +305,5 @@ fn simulate<R: BufRead, W: Write>(
             ..Default::default()
         },
     };
-    if let Some(p) = &sc.output.stances {
-        crate::stances::write(p, &metrics, &plant)?;
-    }
-    Ok((Summary::assemble(record), end))
+    Ok((record.finish()?, end))
 }

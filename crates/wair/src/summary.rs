@@ -230,6 +230,20 @@ pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     v[i]
 }
 
+impl RunRecord<'_> {
+    /// The end of a run's loop (in process or over the pipes): the per-stance CSV where the
+    /// scenario asks for it ([`crate::stances`]), then the summary.
+    ///
+    /// # Errors
+    /// [`crate::error::RunError::Stances`] if the CSV cannot be written.
+    pub(crate) fn finish(self) -> Result<Summary, crate::error::RunError> {
+        if let Some(p) = &self.scenario.output.stances {
+            crate::stances::write(p, self.metrics, self.plant)?;
+        }
+        Ok(Summary::assemble(self))
+    }
+}
+
 impl Summary {
     /// The summary of a finished run.
     pub(crate) fn assemble(r: RunRecord<'_>) -> Self {
