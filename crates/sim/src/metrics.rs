@@ -31,12 +31,14 @@ pub struct StanceRecord {
     pub segment: usize,
     /// Touchdown point: the ball centre at the first step in contact, S (m).
     pub touchdown: Vector3<f64>,
-    /// The controller's stance against the touchdown (s): when its stance flags (those passed to
-    /// [`Metrics::update`]) took this foot minus `t_start`. Positive: the controller took the
-    /// foot after it was down — a touchdown seek waiting for its contact gate, or a foot that
-    /// met the ground before its planned stance; negative: the stance control began before the
-    /// foot was down (a foot landing late). `None`: the controller never took this contact as a
-    /// stance (a swing foot's scuff).
+    /// The controller's stance against the touchdown (s): when its stance flag for this leg
+    /// (the flags passed to [`Metrics::update`]) rose, minus `t_start`. Positive: the controller
+    /// took the foot after it was down — a touchdown seek waiting for its contact gate, or a
+    /// foot that met the ground before its planned stance; negative: the stance control began
+    /// before the foot was down (a foot landing late). Each rise of the flag is matched with the
+    /// first contact it overlaps; `None` for every other contact: a swing foot's scuff that lifts
+    /// off before the flag rises, a foot touching down again within a stance of the controller's
+    /// already matched, or a foot already down at the run's start.
     pub control_lag: Option<f64>,
 }
 
@@ -66,6 +68,8 @@ struct OpenStance {
     peak_cone_use: f64,
     gap: usize,
     control_lag: Option<f64>,
+    /// `control_lag` is settled (matched, or this contact cannot be matched any more).
+    lag_settled: bool,
 }
 
 /// Accumulates the metrics of a run, one [`Metrics::update`] per physics step.
@@ -92,13 +96,15 @@ pub struct Metrics {
     /// Cone use of every loaded sample of a foot in contact (f_n ≥ [`MIN_NORMAL_FORCE`]), in
     /// order (for quantiles).
     pub cone_samples: Vec<f64>,
-    /// Loaded contact samples at the friction limit (cone use ≥ [`CONE_LIMIT`]), by the plan's
-    /// phase of the foot at that step: `[planned swing, planned stance]`.
+    /// Loaded contact samples at the friction limit (cone use ≥ [`CONE_LIMIT`]), by the
+    /// controller's phase of the foot at that step ([`Metrics::update`]'s flags): `[swing,
+    /// stance]`.
     pub at_limit: [u64; 2],
     thrust_sum: f64,
     samples: usize,
-    /// Per leg: since when the controller's stance flag has been set (s), `None` while clear.
-    stance_flag_since: [Option<f64>; N_LEGS],
+    /// Per leg: since when the controller's stance flag has been set (s), `None` while clear,
+    /// and whether that rise has been matched with a contact.
+    stance_flag: [Option<(f64, bool)>; N_LEGS],
 }
 
 impl Metrics {
@@ -119,7 +125,7 @@ impl Metrics {
             at_limit: [0; 2],
             thrust_sum: 0.0,
             samples: 0,
-            stance_flag_since: [None; N_LEGS],
+            stance_flag: [None; N_LEGS],
         }
     }
 
@@ -131,12 +137,14 @@ impl Metrics {
     }
 
     /// Adds one step: `m` the measurement after the step, `applied` the input that was applied,
-    /// `planned_stance` the controller's stance flags at that step (the plan's contact flags,
-    /// after a touchdown seek's: for [`Self::at_limit`] and [`StanceRecord::control_lag`]).
+    /// `planned_stance` the controller's stance flags at that step — the legs it controls as
+    /// stance legs: the plan's contact flags, after the onboard touchdown seek's override where
+    /// one runs (for [`Self::at_limit`] and [`StanceRecord::control_lag`]).
     #[allow(clippy::needless_range_loop)] // legs index parallel arrays
     pub fn update(&mut self, m: &Measurement, applied: &PlantInput, planned_stance: [bool; N_LEGS]) {
-        for (since, &on) in self.stance_flag_since.iter_mut().zip(&planned_stance) {
-            *since = if on { Some(since.unwrap_or(m.t)) } else { None };
+        let first = self.samples == 0;
+        for (flag, &on) in self.stance_flag.iter_mut().zip(&planned_stance) {
+            *flag = if on { Some(flag.unwrap_or((m.t, false))) } else { None };
         }
         self.samples += 1;
         let thrust = applied.thrust.norm();
@@ -164,17 +172,15 @@ impl Metrics {
                         self.at_limit[usize::from(planned_stance[leg])] += 1;
                     }
                 }
-                let flag = self.stance_flag_since[leg];
                 let s = self.open[leg].get_or_insert(OpenStance {
                     t_start: m.t,
                     segment: foot.segment,
                     touchdown: foot.position,
-                    control_lag: flag.map(|t0| t0 - m.t),
+                    // down before the first step: its touchdown was not seen
+                    lag_settled: first,
                     ..Default::default()
                 });
-                if s.control_lag.is_none() && flag.is_some() {
-                    s.control_lag = Some(m.t - s.t_start);
-                }
+                Self::match_lag(s, &mut self.stance_flag[leg]);
                 // displacement along the local surface (x, y of S on a single slope)
                 let dp = foot.position - s.touchdown;
                 let n = &foot.surface_normal;
@@ -185,6 +191,8 @@ impl Metrics {
                 s.t_last = m.t;
                 s.gap = 0;
             } else if let Some(s) = self.open[leg].as_mut() {
+                // a flag rising in a contact-free step of an open stance is still its own
+                Self::match_lag(s, &mut self.stance_flag[leg]);
                 s.gap += 1;
                 if s.gap >= self.release_steps {
                     let s = *s;
@@ -192,6 +200,22 @@ impl Metrics {
                     self.close(leg, &s);
                 }
             }
+        }
+    }
+
+    /// Matches an open stance with a rise of the controller's stance flag
+    /// ([`StanceRecord::control_lag`]): the rise not yet matched to a contact, once.
+    fn match_lag(s: &mut OpenStance, flag: &mut Option<(f64, bool)>) {
+        if s.lag_settled {
+            return;
+        }
+        if let Some((t0, matched)) = flag {
+            if !*matched {
+                s.control_lag = Some(*t0 - s.t_start);
+                *matched = true;
+            }
+            // a rise matched before is an earlier contact's: this one is a touch within it
+            s.lag_settled = true;
         }
     }
 
@@ -218,16 +242,9 @@ impl Metrics {
         });
     }
 
-    /// Median and 90th percentile of [`StanceRecord::control_lag`] over the completed stances
-    /// the controller took (s); `None` without any.
-    pub fn control_lag_quantiles(&self) -> Option<(f64, f64)> {
-        let mut lags: Vec<f64> = self.stances.iter().filter_map(|s| s.control_lag).collect();
-        if lags.is_empty() {
-            return None;
-        }
-        lags.sort_by(f64::total_cmp);
-        let at = |q: f64| lags[((q * (lags.len() - 1) as f64).round() as usize).min(lags.len() - 1)];
-        Some((at(0.5), at(0.9)))
+    /// [`StanceRecord::control_lag`] of the completed stances that have one (s), in order.
+    pub fn control_lags(&self) -> Vec<f64> {
+        self.stances.iter().filter_map(|s| s.control_lag).collect()
     }
 
     /// Closes the stances still open (call at the end of a run).
@@ -306,29 +323,53 @@ mod tests {
     }
 
     /// Leg 0 touches down at 3 ms and the controller takes it at 7 ms (+4 ms); leg 1's stance
-    /// control begins at 1 ms and its foot lands at 6 ms (−5 ms); leg 2 scuffs the ground at
-    /// 2–3 ms in swing (never a stance of the controller's).
+    /// control begins at 1 ms and its foot lands at 6 ms (−5 ms), lifts off at 8 ms for four
+    /// steps (longer than the release) and lands again within the same stance of the
+    /// controller's (no lag: a re-contact); leg 2 scuffs the ground at 2–3 ms in swing (none);
+    /// leg 3 is down from the first step (none: its touchdown was not seen).
     #[test]
     fn control_lag_is_the_controllers_stance_against_the_touchdown() {
         let mut mt = Metrics::new(1.0, 2);
         let mut m = Measurement::default();
         let u = PlantInput::default();
-        for k in 1..=12 {
+        for k in 1..=16 {
             m.t = k as f64 * 1e-3;
             m.feet[0].contact = k >= 3;
-            m.feet[1].contact = k >= 6;
+            m.feet[1].contact = (6..=8).contains(&k) || k >= 13;
             m.feet[2].contact = (2..=3).contains(&k);
-            mt.update(&m, &u, [k >= 7, k >= 1, false, false]);
+            m.feet[3].contact = true;
+            mt.update(&m, &u, [k >= 7, k >= 1, false, true]);
         }
         mt.finish();
-        let lag = |leg: usize| mt.stances.iter().find(|s| s.leg == leg).map(|s| s.control_lag);
-        let near = |a: Option<Option<f64>>, b: f64| a.flatten().is_some_and(|a| (a - b).abs() < 1e-12);
-        assert!(near(lag(0), 4e-3), "{:?}", lag(0));
-        assert!(near(lag(1), -5e-3), "{:?}", lag(1));
-        assert_eq!(lag(2), Some(None));
-        let (p50, p90) = mt.control_lag_quantiles().unwrap();
-        // two lags: the median rounds up to the second of them
-        assert!((p50 - 4e-3).abs() < 1e-12, "{p50}");
-        assert!((p90 - 4e-3).abs() < 1e-12, "{p90}");
+        let lags = |leg: usize| -> Vec<Option<f64>> {
+            let mut v: Vec<_> = mt.stances.iter().filter(|s| s.leg == leg).collect();
+            v.sort_by(|a, b| a.t_start.total_cmp(&b.t_start));
+            v.iter().map(|s| s.control_lag.map(|l| (l * 1e6).round() / 1e3)).collect()
+        };
+        assert_eq!(lags(0), vec![Some(4.0)]);
+        assert_eq!(lags(1), vec![Some(-5.0), None]);
+        assert_eq!(lags(2), vec![None]);
+        assert_eq!(lags(3), vec![None]);
+        let mut all = mt.control_lags();
+        all.sort_by(f64::total_cmp);
+        assert_eq!(all.len(), 2);
+    }
+
+    /// A flag that rises while an open stance's foot is briefly off the ground (fewer steps than
+    /// the release) is matched with its time of rising, not the next contact step's.
+    #[test]
+    fn control_lag_takes_a_flag_rising_in_a_contact_gap() {
+        let mut mt = Metrics::new(1.0, 3);
+        let mut m = Measurement::default();
+        let u = PlantInput::default();
+        for k in 1..=12 {
+            m.t = k as f64 * 1e-3;
+            m.feet[0].contact = (2..=4).contains(&k) || k >= 7;
+            mt.update(&m, &u, [k >= 5, false, false, false]);
+        }
+        mt.finish();
+        assert_eq!(mt.stances.len(), 1);
+        let lag = mt.stances[0].control_lag.unwrap();
+        assert!((lag - 3e-3).abs() < 1e-12, "{lag}");
     }
 }

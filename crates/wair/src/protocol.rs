@@ -230,7 +230,8 @@ pub struct Reply {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Diag {
-    /// Legs the active plan has in stance at this step (FR, FL, HR, HL).
+    /// Legs the controller has in stance at this step (FR, FL, HR, HL): the active plan's, a
+    /// leg still seeking its touchdown counted in swing.
     pub stance: [bool; 4],
     /// Frames the onboard controller rejected so far (range, time and leg faults).
     pub rejected_frames: u64,

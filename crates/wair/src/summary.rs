@@ -27,7 +27,8 @@ pub struct Summary {
     /// plant's Coulomb contact can never exceed the cone, so `max_cone_use` saturates at 1 when a
     /// foot slides; this fraction and `max_slip_m` tell how often and how far.
     pub cone_limit_fraction: f64,
-    /// Of those samples, how many were feet the plan had in swing (scuffing) (–).
+    /// Of those samples, how many were feet the controller had in swing (scuffing, or a planned
+    /// stance still seeking its touchdown) (–).
     pub cone_limit_in_planned_swing: u64,
     /// 99th percentile of the cone use over the same samples (–).
     pub p99_cone_use: f64,
@@ -87,10 +88,10 @@ pub struct Summary {
     pub peak_torque_per_leg_nm: [f64; 4],
     /// Number of completed stances measured.
     pub stances: usize,
-    /// Median and 90th percentile over the stances of when the controller took the foot
-    /// against its touchdown (ms; [`sim::StanceRecord::control_lag`]: positive late — a touchdown
-    /// seek's gate, a foot down before its planned stance —, negative the stance control
-    /// before the foot was down); `null` without stances.
+    /// Median and 90th percentile (nearest rank) over the stances of when the controller took
+    /// the foot against its touchdown (ms; [`sim::StanceRecord::control_lag`]: positive late —
+    /// a touchdown seek's gate, a foot down before its planned stance —, negative the stance
+    /// control before the foot was down); `null` when no stance has a lag.
     pub control_lag_ms_p50: Option<f64>,
     /// See `control_lag_ms_p50`.
     pub control_lag_ms_p90: Option<f64>,
@@ -257,6 +258,10 @@ impl Summary {
         let deg = f64::to_degrees;
         let mut worst = m.stances.clone();
         worst.sort_by(|a, b| b.max_slip.total_cmp(&a.max_slip));
+        let mut lags = m.control_lags();
+        // whole physics steps apart: to the microsecond, without the times' round-off
+        let lag_ms =
+            |lags: &mut [f64], q: f64| (!lags.is_empty()).then(|| (quantile(lags, q) * 1e6).round() / 1e3);
         Summary {
             slope_deg: sc.start_slope_deg(),
             climbed_m: r.climbed_m,
@@ -306,9 +311,8 @@ impl Summary {
             peak_cone_use_per_leg: m.peak_cone_use,
             peak_torque_per_leg_nm: m.peak_torque.map(|t| t.amax()),
             stances: m.stances.len(),
-            // whole physics steps apart: to the microsecond, without the times' round-off
-            control_lag_ms_p50: m.control_lag_quantiles().map(|(p50, _)| (p50 * 1e6).round() / 1e3),
-            control_lag_ms_p90: m.control_lag_quantiles().map(|(_, p90)| (p90 * 1e6).round() / 1e3),
+            control_lag_ms_p50: lag_ms(&mut lags, 0.5),
+            control_lag_ms_p90: lag_ms(&mut lags, 0.9),
             mpc_status_counts: stats.statuses.clone(),
             estimator: sc.estimator.name().into(),
             velocity_rmse_mps: errors.map(|e| e.velocity_rmse()),
