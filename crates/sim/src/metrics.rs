@@ -322,6 +322,27 @@ mod tests {
         assert!((mt.stances[0].max_slip - 0.005).abs() < 1e-15);
     }
 
+    /// Metrics (stance release `release` steps) over steps k = 1..=n at 1 ms: the feet in
+    /// contact `contact(k)`, the controller's stance flags `flags(k)`; finished.
+    fn steps(
+        release: usize,
+        n: usize,
+        contact: impl Fn(usize) -> [bool; N_LEGS],
+        flags: impl Fn(usize) -> [bool; N_LEGS],
+    ) -> Metrics {
+        let mut mt = Metrics::new(1.0, release);
+        let mut m = Measurement::default();
+        for k in 1..=n {
+            m.t = k as f64 * 1e-3;
+            for (foot, c) in m.feet.iter_mut().zip(contact(k)) {
+                foot.contact = c;
+            }
+            mt.update(&m, &PlantInput::default(), flags(k));
+        }
+        mt.finish();
+        mt
+    }
+
     /// Leg 0 touches down at 3 ms and the controller takes it at 7 ms (+4 ms); leg 1's stance
     /// control begins at 1 ms and its foot lands at 6 ms (−5 ms), lifts off at 8 ms for four
     /// steps (longer than the release) and lands again within the same stance of the
@@ -329,18 +350,8 @@ mod tests {
     /// leg 3 is down from the first step (none: its touchdown was not seen).
     #[test]
     fn control_lag_is_the_controllers_stance_against_the_touchdown() {
-        let mut mt = Metrics::new(1.0, 2);
-        let mut m = Measurement::default();
-        let u = PlantInput::default();
-        for k in 1..=16 {
-            m.t = k as f64 * 1e-3;
-            m.feet[0].contact = k >= 3;
-            m.feet[1].contact = (6..=8).contains(&k) || k >= 13;
-            m.feet[2].contact = (2..=3).contains(&k);
-            m.feet[3].contact = true;
-            mt.update(&m, &u, [k >= 7, k >= 1, false, true]);
-        }
-        mt.finish();
+        let contact = |k: usize| [k >= 3, (6..=8).contains(&k) || k >= 13, (2..=3).contains(&k), true];
+        let mt = steps(2, 16, contact, |k| [k >= 7, k >= 1, false, true]);
         let lags = |leg: usize| -> Vec<Option<f64>> {
             let mut v: Vec<_> = mt.stances.iter().filter(|s| s.leg == leg).collect();
             v.sort_by(|a, b| a.t_start.total_cmp(&b.t_start));
@@ -359,15 +370,12 @@ mod tests {
     /// the release) is matched with its time of rising, not the next contact step's.
     #[test]
     fn control_lag_takes_a_flag_rising_in_a_contact_gap() {
-        let mut mt = Metrics::new(1.0, 3);
-        let mut m = Measurement::default();
-        let u = PlantInput::default();
-        for k in 1..=12 {
-            m.t = k as f64 * 1e-3;
-            m.feet[0].contact = (2..=4).contains(&k) || k >= 7;
-            mt.update(&m, &u, [k >= 5, false, false, false]);
-        }
-        mt.finish();
+        let mt = steps(
+            3,
+            12,
+            |k| [(2..=4).contains(&k) || k >= 7, false, false, false],
+            |k| [k >= 5, false, false, false],
+        );
         assert_eq!(mt.stances.len(), 1);
         let lag = mt.stances[0].control_lag.unwrap();
         assert!((lag - 3e-3).abs() < 1e-12, "{lag}");
