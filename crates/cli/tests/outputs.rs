@@ -249,10 +249,8 @@ fn stances_csv_has_every_stance_of_the_summary() {
             l.rsplit(',').next().filter(|v| !v.is_empty()).map(|v| v.parse::<f64>().expect("a lag"))
         })
         .collect();
-    lags.sort_by(f64::total_cmp);
     assert!(!lags.is_empty(), "no stance the controller took");
-    // nearest rank, as the summary's quantiles
-    let median = lags[((lags.len() as f64 * 0.5).ceil() as usize).clamp(1, lags.len()) - 1];
+    let median = wair::summary::quantile(&mut lags, 0.5);
     let p50 = s["control_lag_ms_p50"].as_f64().expect("control_lag_ms_p50");
     // the CSV rounds to whole milliseconds
     assert!((median - p50).abs() <= 0.5 + 1e-9, "CSV median {median} ms, summary {p50} ms");
