@@ -1,6 +1,7 @@
 //! `wair-cli campaign`: a grid of runs from a spec ([`wair::campaign`]), resumable and
 //! shardable (Slurm job arrays: `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`), and
-//! `campaign merge`: the success table of one or more output directories.
+//! `campaign merge`: the success table of one or more output directories; `campaign compare`: two
+//! campaigns run for run on the same seeds ([`wair::compare`]).
 use crate::args;
 use crate::InputError;
 use anyhow::{Context, Result};
@@ -45,6 +46,30 @@ enum CampaignCommand {
     /// success rate with its 95 % Wilson interval, slip, thrust share, friction-limit share,
     /// failures) and TABLE.timing.json (wall times).
     Merge(MergeArgs),
+    /// Compare two campaigns run for run on the same seeds (pairs by slope, case and seed):
+    /// per case the successes and successes within 1 cm of each side, the pairs only one side
+    /// won with their exact sign test, and the median paired difference of the worst slip.
+    /// Prints Markdown; `--out STEM` also writes STEM.md and STEM.json.
+    Compare(CompareArgs),
+}
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    /// Side A: campaign output directories (one spec; its shards).
+    #[arg(long, required = true, num_args = 1..)]
+    a: Vec<PathBuf>,
+    /// A's variant (needed when A holds several).
+    #[arg(long)]
+    a_variant: Option<String>,
+    /// Side B: campaign output directories (may be A's, with another variant).
+    #[arg(long, required = true, num_args = 1..)]
+    b: Vec<PathBuf>,
+    /// B's variant (needed when B holds several).
+    #[arg(long)]
+    b_variant: Option<String>,
+    /// Also write the comparison to STEM.md and STEM.json.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -78,8 +103,10 @@ struct InvocationTiming {
 
 /// Runs `wair-cli campaign`.
 pub fn run(a: CampaignArgs) -> Result<()> {
-    if let Some(CampaignCommand::Merge(m)) = a.command {
-        return merge(m);
+    match a.command {
+        Some(CampaignCommand::Merge(m)) => return merge(m),
+        Some(CampaignCommand::Compare(c)) => return compare(c),
+        None => {}
     }
     let spec = a.spec.ok_or_else(|| InputError("wair-cli campaign: --spec FILE is required".into()))?;
     let out = a.out.ok_or_else(|| InputError("wair-cli campaign: --out DIR is required".into()))?;
@@ -206,6 +233,21 @@ fn merge(m: MergeArgs) -> Result<()> {
             "warning: {} of {} runs have no record yet (the table says so per cell)",
             table.expected - table.runs,
             table.expected
+        );
+    }
+    Ok(())
+}
+
+fn compare(c: CompareArgs) -> Result<()> {
+    let a = wair::compare::Side { dirs: &c.a, variant: c.a_variant.as_deref() };
+    let b = wair::compare::Side { dirs: &c.b, variant: c.b_variant.as_deref() };
+    let cmp = wair::compare::compare(a, b).map_err(input)?;
+    print!("{}", cmp.markdown());
+    if let Some(stem) = &c.out {
+        let paths = cmp.write(stem)?;
+        println!(
+            "comparison: {}",
+            paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         );
     }
     Ok(())

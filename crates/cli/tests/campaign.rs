@@ -1,6 +1,7 @@
 //! `wair-cli campaign`: sharded in 4 and merged equals the unsharded table byte for byte; a
 //! campaign killed (SIGKILL) or interrupted (SIGINT) mid-way leaves only valid JSON and, rerun,
-//! gives the same table; bad specs fail with exit code 2 naming the field.
+//! gives the same table; `campaign compare` pairs the two variants run for run; bad specs fail
+//! with exit code 2 naming the field.
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -150,6 +151,7 @@ fn sharded_interrupted_and_resumed_campaigns_give_the_same_table() {
     }
     let out = ok(campaign(&spec, &whole, &[]));
     assert!(String::from_utf8_lossy(&out.stderr).contains("12 done before, 0 to run"));
+    compare_the_two_variants(&root, &whole, &dirs);
 
     // the table: Wilson interval of 3 of 3 successes is [43.8 %, 100 %]
     let table: serde_json::Value = serde_json::from_slice(&want[1]).unwrap();
@@ -164,6 +166,97 @@ fn sharded_interrupted_and_resumed_campaigns_give_the_same_table() {
         }
     }
     let _ = std::fs::remove_dir_all(&root);
+}
+
+fn compare_cmd(a: &[&Path], a_variant: Option<&str>, b: &[&Path], b_variant: Option<&str>) -> Command {
+    let mut c = bin();
+    c.args(["campaign", "compare", "--a"]).args(a).arg("--b").args(b);
+    if let Some(v) = a_variant {
+        c.args(["--a-variant", v]);
+    }
+    if let Some(v) = b_variant {
+        c.args(["--b-variant", v]);
+    }
+    c
+}
+
+/// `campaign compare`: the variants of one campaign run for run, its shards as one side, the
+/// counts those of the merged table, and the errors of a side that is not one variant.
+fn compare_the_two_variants(root: &Path, whole: &Path, shards: &[PathBuf]) {
+    let stem = root.join("cmp");
+    let out = ok(compare_cmd(&[whole], Some("off"), &[whole], Some("on"))
+        .arg("--out")
+        .arg(&stem)
+        .output()
+        .unwrap());
+    let md = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(md.contains("6 pairs (same slope, case and seed), unpaired: 0 of A, 0 of B"), "{md}");
+    assert_eq!(
+        std::fs::read_to_string(stem.with_extension("md")).unwrap(),
+        &md[..md.rfind("comparison: ").unwrap()]
+    );
+    let cmp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(stem.with_extension("json")).unwrap()).unwrap();
+    let rows = cmp["rows"].as_array().unwrap();
+    assert_eq!(rows.iter().map(|r| r["case"].as_str().unwrap()).collect::<Vec<_>>(), ["nominal", "push"]);
+    // each side's successes are the merged table's of its cell
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(whole.join("table.json")).unwrap()).unwrap();
+    for r in rows {
+        assert_eq!(r["pairs"], 3);
+        for (side, variant) in [("a", "off"), ("b", "on")] {
+            let cell = table["cells"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["case"] == r["case"] && c["variant"] == variant)
+                .unwrap();
+            assert_eq!(r["success"][side], cell["successes"], "{r}");
+            assert_eq!(r["within_slip_target"][side], cell["within_slip_target"], "{r}");
+        }
+        let p = r["success"]["p"].as_f64().unwrap();
+        assert!(p > 0.0 && p <= 1.0);
+    }
+    // a variant against itself, its shards as side B: no discordant pair, no slip difference
+    let refs: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();
+    let same = root.join("same");
+    ok(compare_cmd(&[whole], Some("on"), &refs, Some("on")).arg("--out").arg(&same).output().unwrap());
+    let cmp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(same.with_extension("json")).unwrap()).unwrap();
+    assert_eq!(cmp["total"]["pairs"], 6);
+    for r in cmp["rows"].as_array().unwrap().iter().chain([&cmp["total"]]) {
+        for outcome in ["success", "within_slip_target"] {
+            let o = &r[outcome];
+            assert_eq!(
+                (&o["only_a"], &o["only_b"], o["p"].as_f64()),
+                (&0.into(), &0.into(), Some(1.0)),
+                "{r}"
+            );
+            assert_eq!(o["a"], o["b"], "{r}");
+        }
+        if r["both_succeeded"].as_u64().unwrap() > 0 {
+            assert_eq!(
+                (r["slip_diff_median_mm"].as_f64(), &r["b_slips_less"]),
+                (Some(0.0), &0.into()),
+                "{r}"
+            );
+        }
+    }
+    // errors: two variants and none chosen, a variant that is not there, not a campaign
+    for (cmd, want) in [
+        (
+            compare_cmd(&[whole], None, &[whole], Some("on")),
+            "holds the variants off, on: choose one (--a-variant)",
+        ),
+        (compare_cmd(&[whole], Some("off"), &[whole], Some("of")), "no run of variant \"of\""),
+        (compare_cmd(&[&root.join("nowhere")], None, &[whole], Some("on")), "spec.toml"),
+    ] {
+        let mut cmd = cmd;
+        let o = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{want}: {err}");
+        assert!(err.contains(want), "expected {want:?} in: {err}");
+    }
 }
 
 #[test]

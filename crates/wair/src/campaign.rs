@@ -34,7 +34,8 @@
 //! of the success rate, median and max slip, median thrust share and friction-limit share,
 //! the controller's lowest μ_plan, and the failures by kind. Only deterministic numbers go into
 //! the table, so a sharded campaign merges to the same bytes as an unsharded one; wall times
-//! are reported separately ([`Timing`]).
+//! are reported separately ([`Timing`]). Two campaigns on the same seeds are compared run for run by
+//! [`crate::compare`].
 use crate::scenario::Scenario;
 use crate::summary::Summary;
 use crate::RunError;
@@ -150,7 +151,12 @@ pub struct RunResult {
 /// ([`CellRow::within_slip_target`]).
 pub const SLIP_TARGET_MM: f64 = 10.0;
 
-fn cfg(msg: String) -> RunError {
+/// Whether a run succeeded with no stance slipping over [`SLIP_TARGET_MM`].
+pub fn within_slip_target(r: &RunResult) -> bool {
+    r.success && r.summary.as_ref().is_some_and(|s| s.max_slip_m * 1e3 <= SLIP_TARGET_MM)
+}
+
+pub(crate) fn cfg(msg: String) -> RunError {
     RunError::Campaign(msg)
 }
 
@@ -450,7 +456,7 @@ pub fn failure_kind(r: &RunResult) -> Option<&'static str> {
 }
 
 /// The median (mean of the middle two for an even count) of `v`; 0 for none.
-fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }
@@ -528,9 +534,10 @@ pub struct Timing {
     pub sim_sum_s: f64,
 }
 
-/// Merges the records of `dirs` (one campaign: every directory must hold the same spec).
-/// Duplicate records of a run (the same run in two directories) must agree.
-pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
+/// The records of `dirs` (one campaign: every directory must hold the same spec), by run id;
+/// stale records (another scenario under the same id) are left out, and duplicate records of a
+/// run (the same run in two directories) must agree.
+pub fn records_of(dirs: &[PathBuf]) -> Result<(Campaign, BTreeMap<String, RunResult>), RunError> {
     let first = dirs.first().ok_or_else(|| cfg("campaign merge: no directory given".into()))?;
     let spec_of = |d: &Path| {
         std::fs::read_to_string(d.join("spec.toml")).map_err(|e| {
@@ -567,6 +574,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
             }
         }
     }
+    Ok((c, by_id))
+}
+
+/// Merges the records of `dirs` ([`records_of`]) into the per-cell table.
+pub fn merge(dirs: &[PathBuf]) -> Result<(Campaign, Table, Timing), RunError> {
+    let (c, by_id) = records_of(dirs)?;
     let mut by_cell: HashMap<&Cell, Vec<&RunResult>> = HashMap::new();
     let mut expected: HashMap<&Cell, u64> = HashMap::new();
     for run in &c.runs {
@@ -604,10 +617,7 @@ fn cell_row(cell: &Cell, expected: u64, rs: &[&RunResult]) -> CellRow {
     let slips = col(&|s| s.max_slip_m * 1e3);
     let n = rs.len() as u64;
     let k = rs.iter().filter(|r| r.success).count() as u64;
-    let within = rs
-        .iter()
-        .filter(|r| r.success && r.summary.as_ref().is_some_and(|s| s.max_slip_m * 1e3 <= SLIP_TARGET_MM))
-        .count() as u64;
+    let within = rs.iter().filter(|r| within_slip_target(r)).count() as u64;
     let (ci_low, ci_high) = wilson(k, n);
     let mut failures = BTreeMap::new();
     for r in rs {
@@ -717,19 +727,25 @@ impl Table {
     /// Writes `<stem>.csv`, `<stem>.json` and `<stem>.md` atomically; returns their paths.
     pub fn write(&self, stem: &Path) -> Result<Vec<PathBuf>, RunError> {
         let json = serde_json::to_string_pretty(self).map_err(|e| cfg(e.to_string()))? + "\n";
-        let mut out = Vec::new();
-        for (ext, text) in [("csv", self.csv()), ("json", json), ("md", self.markdown())] {
-            let p = stem.with_extension(ext);
-            if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(d)
-                    .map_err(|e| RunError::Summary(outfile::Error::io(d, outfile::Op::Create, e)))?;
-            }
-            write_atomic(&p, &text)
-                .map_err(|e| RunError::Summary(outfile::Error::io(&p, outfile::Op::Write, e)))?;
-            out.push(p);
-        }
-        Ok(out)
+        write_files(stem, &[("csv", self.csv()), ("json", json), ("md", self.markdown())])
     }
+}
+
+/// Writes `<stem>.<ext>` for each `(ext, text)` atomically, creating the directory; returns the
+/// paths.
+pub fn write_files(stem: &Path, files: &[(&str, String)]) -> Result<Vec<PathBuf>, RunError> {
+    let mut out = Vec::new();
+    for (ext, text) in files {
+        let p = stem.with_extension(ext);
+        if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(d)
+                .map_err(|e| RunError::Summary(outfile::Error::io(d, outfile::Op::Create, e)))?;
+        }
+        write_atomic(&p, text)
+            .map_err(|e| RunError::Summary(outfile::Error::io(&p, outfile::Op::Write, e)))?;
+        out.push(p);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

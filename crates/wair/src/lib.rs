@@ -21,6 +21,7 @@
 pub mod bounds;
 pub mod campaign;
 pub mod closed_loop;
+pub mod compare;
 pub mod control;
 mod controller;
 pub mod delayed_mpc;

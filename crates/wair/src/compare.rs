@@ -1,0 +1,352 @@
+//! Paired comparison of two campaigns run on the same seeds (`wair-cli campaign compare`).
+//!
+//! A seed is its own sensor noise and push jitter, and on the hard terrain profiles which seeds
+//! fail moves with every setting: two variants can lose and gain a dozen runs each against the
+//! other and end with the same count. Counts per cell ([`crate::campaign::merge`]) do not show
+//! that; a comparison run for run does. Runs of side A and side B are paired by slope, case and
+//! seed. Per case (and over all of them):
+//!
+//! - successes (the distance reached without a fall) and successes within the slip target
+//!   ([`crate::campaign::SLIP_TARGET_MM`]) of each side, and the **discordant pairs**: those where only A or only
+//!   B made it;
+//! - the exact two-sided **sign test** of the discordant pairs (McNemar's exact test): the
+//!   probability of a split at least as uneven if either side were as likely to win a
+//!   discordant pair ([`sign_test`]). A p of 0.05 or less says the two differ on these seeds;
+//!   a larger p says the seeds do not tell them apart, not that they are equal;
+//! - over the pairs where both succeeded, the median of B's worst stance slip minus A's (mm)
+//!   and the pairs in which B's is smaller.
+//!
+//! A side is one campaign (one spec, several directories for its shards, as for a merge) and
+//! one of its variants; both sides may be the same directories with two variants.
+use crate::campaign::{cfg, median, records_of, within_slip_target, Dir, RunResult};
+use crate::RunError;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// One side of a comparison: a campaign's output directories and the variant to take.
+#[derive(Debug, Clone, Copy)]
+pub struct Side<'a> {
+    /// The campaign's output directories (one spec; shards).
+    pub dirs: &'a [PathBuf],
+    /// The variant; `None`: the only one with records (an error if there are several).
+    pub variant: Option<&'a str>,
+}
+
+/// Counts of one outcome over paired runs, and the sign test of the discordant pairs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Split {
+    /// Pairs in which A's run has the outcome (–).
+    pub a: u64,
+    /// Pairs in which B's run has it (–).
+    pub b: u64,
+    /// Pairs in which only A's run has it (–).
+    pub only_a: u64,
+    /// Pairs in which only B's run has it (–).
+    pub only_b: u64,
+    /// Exact two-sided sign test of `only_a` against `only_b` (–, (0, 1]).
+    pub p: f64,
+}
+
+/// The paired comparison of one case (slope and case), or of all of them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairedRow {
+    /// Slope (deg), as written in the spec; `all` for the total.
+    pub slope: String,
+    /// Case name; `all` for the total.
+    pub case: String,
+    /// Runs paired (same slope, case and seed on both sides) (–).
+    pub pairs: u64,
+    /// Reached the distance without a fall.
+    pub success: Split,
+    /// Succeeded with no stance slipping over [`crate::campaign::SLIP_TARGET_MM`].
+    pub within_slip_target: Split,
+    /// Pairs in which both succeeded (–).
+    pub both_succeeded: u64,
+    /// Median over those of B's worst stance slip minus A's (mm); `None` without such a pair.
+    pub slip_diff_median_mm: Option<f64>,
+    /// Of those, the pairs in which B's worst slip is smaller than A's (–).
+    pub b_slips_less: u64,
+}
+
+/// A paired comparison of two campaign sides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// Side A: its directories and variant.
+    pub a: String,
+    /// Side B.
+    pub b: String,
+    /// One row per case, in the order of A's grid.
+    pub rows: Vec<PairedRow>,
+    /// Every pair.
+    pub total: PairedRow,
+    /// Runs of A without a partner in B (–).
+    pub unpaired_a: u64,
+    /// Runs of B without a partner in A (–).
+    pub unpaired_b: u64,
+}
+
+/// Exact two-sided sign test: the probability, with `n = only_a + only_b` pairs each won by
+/// either side with probability ½, of a split at least as uneven as this one (1 for no
+/// discordant pair). Summed in log space, so it holds for any count.
+pub fn sign_test(only_a: u64, only_b: u64) -> f64 {
+    let n = only_a + only_b;
+    let k = only_a.min(only_b);
+    if n == 0 {
+        return 1.0;
+    }
+    // ln C(n, i) − n ln 2, term by term
+    let mut ln_term = -(n as f64) * std::f64::consts::LN_2;
+    let mut tail = ln_term.exp();
+    for i in 1..=k {
+        ln_term += ((n - i + 1) as f64).ln() - (i as f64).ln();
+        tail += ln_term.exp();
+    }
+    (2.0 * tail).min(1.0)
+}
+
+fn split(pairs: &[(&RunResult, &RunResult)], outcome: fn(&RunResult) -> bool) -> Split {
+    let count = |f: &dyn Fn(bool, bool) -> bool| {
+        pairs.iter().filter(|(a, b)| f(outcome(a), outcome(b))).count() as u64
+    };
+    let (only_a, only_b) = (count(&|a, b| a && !b), count(&|a, b| b && !a));
+    Split { a: count(&|a, _| a), b: count(&|_, b| b), only_a, only_b, p: sign_test(only_a, only_b) }
+}
+
+fn row(slope: &str, case: &str, pairs: &[(&RunResult, &RunResult)]) -> PairedRow {
+    let mut diffs: Vec<f64> = pairs
+        .iter()
+        .filter(|(a, b)| a.success && b.success)
+        .filter_map(|(a, b)| Some((b.summary.as_ref()?.max_slip_m - a.summary.as_ref()?.max_slip_m) * 1e3))
+        .collect();
+    PairedRow {
+        slope: slope.into(),
+        case: case.into(),
+        pairs: pairs.len() as u64,
+        success: split(pairs, |r| r.success),
+        within_slip_target: split(pairs, within_slip_target),
+        both_succeeded: diffs.len() as u64,
+        b_slips_less: diffs.iter().filter(|d| **d < 0.0).count() as u64,
+        slip_diff_median_mm: (!diffs.is_empty()).then(|| median(&mut diffs)),
+    }
+}
+
+/// A run's pairing key: slope, case and seed.
+type Key = (String, String, u64);
+
+/// A case: slope and case name.
+pub type Case = (String, String);
+
+fn key(r: &RunResult) -> Key {
+    (r.cell.slope.clone(), r.cell.case.clone(), r.seed)
+}
+
+/// Pairs the runs of `a` and `b` (each one variant's records) by slope, case and seed; rows in
+/// the order of `order` (slope, case), then any case A has that `order` lacks; `labels` name A
+/// and B in the output.
+pub fn pair(a: &[RunResult], b: &[RunResult], order: &[Case], labels: (String, String)) -> Comparison {
+    let bs: BTreeMap<Key, &RunResult> = b.iter().map(|r| (key(r), r)).collect();
+    let a_keys: BTreeSet<Key> = a.iter().map(key).collect();
+    let mut by_case: BTreeMap<Case, Vec<(&RunResult, &RunResult)>> = BTreeMap::new();
+    let mut unpaired_a = 0;
+    for r in a {
+        match bs.get(&key(r)) {
+            Some(p) => by_case.entry((r.cell.slope.clone(), r.cell.case.clone())).or_default().push((r, p)),
+            None => unpaired_a += 1,
+        }
+    }
+    let unpaired_b = b.iter().filter(|r| !a_keys.contains(&key(r))).count() as u64;
+    let mut cases: Vec<&Case> = order.iter().filter(|c| by_case.contains_key(*c)).collect();
+    for c in by_case.keys() {
+        if !cases.contains(&c) {
+            cases.push(c);
+        }
+    }
+    let rows: Vec<PairedRow> = cases.iter().map(|c| row(&c.0, &c.1, &by_case[*c])).collect();
+    let all: Vec<(&RunResult, &RunResult)> = cases.iter().flat_map(|c| by_case[*c].iter().copied()).collect();
+    Comparison { a: labels.0, b: labels.1, rows, total: row("all", "all", &all), unpaired_a, unpaired_b }
+}
+
+/// One side's records of its variant, its cases in grid order and its label.
+fn side(name: &str, s: Side) -> Result<(Vec<RunResult>, Vec<Case>, String), RunError> {
+    let (c, by_id) = records_of(s.dirs)?;
+    let dirs = s.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ");
+    if by_id.is_empty() {
+        let stale: usize = s.dirs.iter().map(|d| Dir(d.clone()).records().len()).sum();
+        let why = if stale > 0 {
+            format!(
+                " ({stale} records are stale: their scenarios are not what this build makes of the spec — \
+                 written by another version of wair?)"
+            )
+        } else {
+            String::new()
+        };
+        return Err(cfg(format!("campaign compare: side {name} ({dirs}) has no finished run{why}")));
+    }
+    let variants: BTreeSet<&str> = by_id.values().map(|r| r.cell.variant.as_str()).collect();
+    let list = variants.iter().copied().collect::<Vec<_>>().join(", ");
+    let variant = match s.variant {
+        Some(v) if variants.contains(v) => v.to_string(),
+        Some(v) => {
+            return Err(cfg(format!(
+                "campaign compare: side {name} ({dirs}) has no run of variant \"{v}\" (its variants with runs: {list})"
+            )))
+        }
+        None => match variants.len() {
+            1 => list.clone(),
+            _ => {
+                return Err(cfg(format!(
+                    "campaign compare: side {name} ({dirs}) holds the variants {list}: choose one (--{}-variant)",
+                    name.to_lowercase()
+                )))
+            }
+        },
+    };
+    let mut order = Vec::new();
+    for cell in &c.cells {
+        let k = (cell.slope.clone(), cell.case.clone());
+        if !order.contains(&k) {
+            order.push(k);
+        }
+    }
+    let records = by_id.into_values().filter(|r| r.cell.variant == variant).collect();
+    Ok((records, order, format!("{dirs} (variant {variant})")))
+}
+
+/// Compares side B against side A run for run (module docs). Errors: a directory that is not a
+/// campaign's, a variant missing or not chosen, no pair at all.
+pub fn compare(a: Side, b: Side) -> Result<Comparison, RunError> {
+    let (ra, order, la) = side("A", a)?;
+    let (rb, _, lb) = side("B", b)?;
+    let c = pair(&ra, &rb, &order, (la, lb));
+    if c.total.pairs == 0 {
+        return Err(cfg(format!(
+            "campaign compare: no run of {} has a partner in {} (same slope, case and seed)",
+            c.a, c.b
+        )));
+    }
+    Ok(c)
+}
+
+impl Comparison {
+    /// The comparison as Markdown.
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "Paired comparison: A = {}, B = {}; {} pairs (same slope, case and seed), unpaired: {} of A, {} of B. \
+             p: exact two-sided sign test of the pairs only one side won.\n\n",
+            self.a, self.b, self.total.pairs, self.unpaired_a, self.unpaired_b
+        );
+        s.push_str(
+            "| slope | case | pairs | success A / B | only A / only B | p | within 1 cm A / B | only A / only B | p | worst slip B − A, median (mm) | B slips less |\n",
+        );
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for r in self.rows.iter().chain(std::iter::once(&self.total)) {
+            let slope = if r.slope == "all" { "all".to_string() } else { format!("{}°", r.slope) };
+            let (su, wi) = (&r.success, &r.within_slip_target);
+            let diff = r.slip_diff_median_mm.map_or("–".to_string(), |d| format!("{d:+.1}"));
+            s.push_str(&format!(
+                "| {slope} | {} | {} | {} / {} | {} / {} | {:.2} | {} / {} | {} / {} | {:.2} | {diff} | {} of {} |\n",
+                r.case,
+                r.pairs,
+                su.a,
+                su.b,
+                su.only_a,
+                su.only_b,
+                su.p,
+                wi.a,
+                wi.b,
+                wi.only_a,
+                wi.only_b,
+                wi.p,
+                r.b_slips_less,
+                r.both_succeeded,
+            ));
+        }
+        s
+    }
+
+    /// Writes `<stem>.json` and `<stem>.md` atomically; returns their paths.
+    pub fn write(&self, stem: &Path) -> Result<Vec<PathBuf>, RunError> {
+        let json = serde_json::to_string_pretty(self).map_err(|e| cfg(e.to_string()))? + "\n";
+        crate::campaign::write_files(stem, &[("json", json), ("md", self.markdown())])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::Cell;
+    use crate::Summary;
+
+    fn rec(case: &str, variant: &str, seed: u64, success: bool, slip_mm: f64) -> RunResult {
+        RunResult {
+            id: format!("45deg-{case}-{variant}-s{seed:03}"),
+            cell: Cell { slope: "45".into(), case: case.into(), variant: variant.into() },
+            seed,
+            scenario_hash: String::new(),
+            success,
+            error: None,
+            summary: Some(Summary { max_slip_m: slip_mm * 1e-3, ..Summary::default() }),
+        }
+    }
+
+    #[test]
+    fn sign_test_is_the_exact_binomial_tail() {
+        assert_eq!(sign_test(0, 0), 1.0);
+        // 0 of 5 discordant pairs to one side: 2 · 2⁻⁵
+        assert!((sign_test(0, 5) - 0.0625).abs() < 1e-12);
+        assert!((sign_test(5, 0) - 0.0625).abs() < 1e-12);
+        // 1 against 9: 2 (1 + 10) / 1024
+        assert!((sign_test(1, 9) - 22.0 / 1024.0).abs() < 1e-12);
+        // an even split, and an uneven one out of a large count, stay in (0, 1]
+        assert_eq!(sign_test(13, 13), 1.0);
+        let p = sign_test(400, 600);
+        assert!(p > 0.0 && p < 1e-9, "{p}");
+        assert!((sign_test(2000, 2000) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn runs_pair_by_case_and_seed() {
+        // case c: seeds 0-3; A succeeds within 1 cm in 0, 1; B in 1, 2, 3 (3 only B, 1 only A
+        // within the target: seed 0 slipped 12 mm in B); case d: one pair, both fail; B has a
+        // seed 9 that A does not
+        let a = vec![
+            rec("c", "x", 0, true, 4.0),
+            rec("c", "x", 1, true, 5.0),
+            rec("c", "x", 2, true, 15.0),
+            rec("c", "x", 3, false, 30.0),
+            rec("d", "x", 0, false, 1.0),
+        ];
+        let b = vec![
+            rec("c", "y", 0, true, 12.0),
+            rec("c", "y", 1, true, 3.0),
+            rec("c", "y", 2, true, 6.0),
+            rec("c", "y", 3, true, 7.0),
+            rec("d", "y", 0, false, 2.0),
+            rec("d", "y", 9, true, 2.0),
+        ];
+        let order = vec![("45".to_string(), "d".to_string()), ("45".to_string(), "c".to_string())];
+        let cmp = pair(&a, &b, &order, ("A".into(), "B".into()));
+        assert_eq!((cmp.unpaired_a, cmp.unpaired_b), (0, 1));
+        assert_eq!(cmp.rows.iter().map(|r| r.case.as_str()).collect::<Vec<_>>(), ["d", "c"]);
+        let c = &cmp.rows[1];
+        assert_eq!(c.pairs, 4);
+        assert_eq!((c.success.a, c.success.b, c.success.only_a, c.success.only_b), (3, 4, 0, 1));
+        let w = &c.within_slip_target;
+        assert_eq!((w.a, w.b, w.only_a, w.only_b), (2, 3, 1, 2));
+        assert!((w.p - 1.0).abs() < 1e-12);
+        // both succeeded in seeds 0-2: B − A = +8, −2, −9 mm
+        assert_eq!(c.both_succeeded, 3);
+        assert_eq!(c.b_slips_less, 2);
+        assert!((c.slip_diff_median_mm.unwrap() + 2.0).abs() < 1e-9);
+        assert_eq!(cmp.rows[0].slip_diff_median_mm, None);
+        assert_eq!(cmp.total.pairs, 5);
+        assert_eq!(cmp.total.success.only_b, 1);
+        let md = cmp.markdown();
+        assert!(
+            md.contains("| 45° | c | 4 | 3 / 4 | 0 / 1 | 1.00 | 2 / 3 | 1 / 2 | 1.00 | -2.0 | 2 of 3 |"),
+            "{md}"
+        );
+        assert!(md.contains("| all | all | 5 |"), "{md}");
+    }
+}
