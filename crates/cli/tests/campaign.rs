@@ -216,6 +216,32 @@ fn compare_the_two_variants(root: &Path, whole: &Path, shards: &[PathBuf]) {
         }
         let p = r["success"]["p"].as_f64().unwrap();
         assert!(p > 0.0 && p <= 1.0);
+        // the discordant pairs, counted from the run records themselves
+        let case = r["case"].as_str().unwrap();
+        let outcome = |variant: &str, seed: u64| {
+            let rec: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(whole.join(format!("runs/45deg-{case}-{variant}-s{seed:03}.json")))
+                    .unwrap(),
+            )
+            .unwrap();
+            let success = rec["success"].as_bool().unwrap();
+            (success, success && rec["summary"]["max_slip_m"].as_f64().unwrap() <= 0.01)
+        };
+        let (mut only_a, mut only_b) = ([0u64; 2], [0u64; 2]);
+        for seed in 0..3 {
+            let (a, b) = (outcome("off", seed), outcome("on", seed));
+            for (i, (x, y)) in [(a.0, b.0), (a.1, b.1)].into_iter().enumerate() {
+                only_a[i] += u64::from(x && !y);
+                only_b[i] += u64::from(y && !x);
+            }
+        }
+        for (i, outcome) in ["success", "within_slip_target"].into_iter().enumerate() {
+            assert_eq!(
+                (&r[outcome]["only_a"], &r[outcome]["only_b"]),
+                (&only_a[i].into(), &only_b[i].into()),
+                "{r}"
+            );
+        }
     }
     // a variant against itself, its shards as side B: no discordant pair, no slip difference
     let refs: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();

@@ -287,9 +287,21 @@ impl Campaign {
                         for seed in entry.first_seed..entry.first_seed + entry.seeds {
                             let scenario = Scenario { seed, ..base.clone() };
                             let hash = fnv1a(&toml::to_string(&scenario).map_err(|e| ctx(&e))?);
+                            let id = format!("{}deg-{case}-{variant}-s{seed:03}", cell.slope);
+                            // names with '-' can spell one id twice (case "a-b" with variant "c",
+                            // case "a" with variant "b-c"): their records would overwrite each other
+                            if let Some(other) = runs.iter().find(|r: &&Run| r.id == id) {
+                                return Err(cfg(format!(
+                                    "{}: case {case:?} with variant {variant:?} gives the run id {id}, as case {:?} \
+                                     with variant {:?} does: rename one",
+                                    field("cases"),
+                                    other.cell.case,
+                                    other.cell.variant
+                                )));
+                            }
                             runs.push(Run {
                                 index: runs.len(),
-                                id: format!("{}deg-{case}-{variant}-s{seed:03}", cell.slope),
+                                id,
                                 cell: cell.clone(),
                                 slope_deg: slope,
                                 seed,
@@ -538,17 +550,17 @@ pub struct Timing {
 /// stale records (another scenario under the same id) are left out, and duplicate records of a
 /// run (the same run in two directories) must agree.
 pub fn records_of(dirs: &[PathBuf]) -> Result<(Campaign, BTreeMap<String, RunResult>), RunError> {
-    let first = dirs.first().ok_or_else(|| cfg("campaign merge: no directory given".into()))?;
+    let first = dirs.first().ok_or_else(|| cfg("campaign: no directory given".into()))?;
     let spec_of = |d: &Path| {
         std::fs::read_to_string(d.join("spec.toml")).map_err(|e| {
-            cfg(format!("campaign merge: {}: {e} (not a campaign directory?)", d.join("spec.toml").display()))
+            cfg(format!("campaign: {}: {e} (not a campaign directory?)", d.join("spec.toml").display()))
         })
     };
     let text = spec_of(first)?;
     for d in &dirs[1..] {
         if spec_of(d)? != text {
             return Err(cfg(format!(
-                "campaign merge: {} and {} hold different specs",
+                "campaign: {} and {} hold different specs",
                 first.display(),
                 d.display()
             )));
@@ -565,7 +577,7 @@ pub fn records_of(dirs: &[PathBuf]) -> Result<(Campaign, BTreeMap<String, RunRes
             }
             match by_id.get(&r.id) {
                 Some(old) if old.success != r.success || old.error != r.error => {
-                    return Err(cfg(format!("campaign merge: two records of run {} disagree", r.id)));
+                    return Err(cfg(format!("campaign: two records of run {} disagree", r.id)));
                 }
                 Some(_) => {}
                 None => {
@@ -822,6 +834,13 @@ variants = ["on"]
         assert!(e.contains("bogus"), "{e}");
         let e = err(&format!("{SPEC}\n[[grid]]\nslopes = [45.0]\nseeds = 1\ncases = [\"push\"]\n"));
         assert!(e.contains("grid[2]") && e.contains("already in the grid"), "{e}");
+        // two cells that spell one run id
+        let e = err("name = \"x\"\n[cases.a-b]\n[cases.a]\n[variants.c]\n[variants.b-c]\n\
+                     [[grid]]\nslopes = [45.0]\nseeds = 1\ncases = [\"a-b\", \"a\"]\n");
+        assert!(
+            e.contains("grid[0].cases") && e.contains("45deg-a-b-c-s000") && e.contains("rename one"),
+            "{e}"
+        );
     }
 
     /// The grid's size is bounded before anything is expanded: at the bound it parses, one run

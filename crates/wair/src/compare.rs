@@ -44,7 +44,8 @@ pub struct Split {
     pub only_a: u64,
     /// Pairs in which only B's run has it (–).
     pub only_b: u64,
-    /// Exact two-sided sign test of `only_a` against `only_b` (–, (0, 1]).
+    /// Exact two-sided sign test of `only_a` against `only_b` (–, [0, 1]; below ≈ 1e-308, from
+    /// about a thousand one-sided pairs, it is 0).
     pub p: f64,
 }
 
@@ -61,7 +62,7 @@ pub struct PairedRow {
     pub success: Split,
     /// Succeeded with no stance slipping over [`crate::campaign::SLIP_TARGET_MM`].
     pub within_slip_target: Split,
-    /// Pairs in which both succeeded (–).
+    /// Pairs in which both succeeded and both records hold a summary (a success always does) (–).
     pub both_succeeded: u64,
     /// Median over those of B's worst stance slip minus A's (mm); `None` without such a pair.
     pub slip_diff_median_mm: Option<f64>,
@@ -88,7 +89,8 @@ pub struct Comparison {
 
 /// Exact two-sided sign test: the probability, with `n = only_a + only_b` pairs each won by
 /// either side with probability ½, of a split at least as uneven as this one (1 for no
-/// discordant pair). Summed in log space, so it holds for any count.
+/// discordant pair). Each term of the tail is taken in log space, so no binomial coefficient
+/// overflows at any count.
 pub fn sign_test(only_a: u64, only_b: u64) -> f64 {
     let n = only_a + only_b;
     let k = only_a.min(only_b);
@@ -141,12 +143,31 @@ fn key(r: &RunResult) -> Key {
     (r.cell.slope.clone(), r.cell.case.clone(), r.seed)
 }
 
+/// The runs of one side by key; an error if two share one.
+fn keyed<'r>(name: &str, runs: &'r [RunResult]) -> Result<BTreeMap<Key, &'r RunResult>, RunError> {
+    let mut by_key = BTreeMap::new();
+    for r in runs {
+        if let Some(other) = by_key.insert(key(r), r) {
+            return Err(cfg(format!(
+                "campaign compare: side {name} has two runs of slope {}°, case {:?}, seed {} ({} and {})",
+                r.cell.slope, r.cell.case, r.seed, other.id, r.id
+            )));
+        }
+    }
+    Ok(by_key)
+}
+
 /// Pairs the runs of `a` and `b` (each one variant's records) by slope, case and seed; rows in
 /// the order of `order` (slope, case), then any case A has that `order` lacks; `labels` name A
-/// and B in the output.
-pub fn pair(a: &[RunResult], b: &[RunResult], order: &[Case], labels: (String, String)) -> Comparison {
-    let bs: BTreeMap<Key, &RunResult> = b.iter().map(|r| (key(r), r)).collect();
-    let a_keys: BTreeSet<Key> = a.iter().map(key).collect();
+/// and B in the output. Errors: two runs of one side with the same slope, case and seed.
+pub fn pair(
+    a: &[RunResult],
+    b: &[RunResult],
+    order: &[Case],
+    labels: (String, String),
+) -> Result<Comparison, RunError> {
+    let bs = keyed("B", b)?;
+    let a_keys: BTreeSet<Key> = keyed("A", a)?.into_keys().collect();
     let mut by_case: BTreeMap<Case, Vec<(&RunResult, &RunResult)>> = BTreeMap::new();
     let mut unpaired_a = 0;
     for r in a {
@@ -164,7 +185,7 @@ pub fn pair(a: &[RunResult], b: &[RunResult], order: &[Case], labels: (String, S
     }
     let rows: Vec<PairedRow> = cases.iter().map(|c| row(&c.0, &c.1, &by_case[*c])).collect();
     let all: Vec<(&RunResult, &RunResult)> = cases.iter().flat_map(|c| by_case[*c].iter().copied()).collect();
-    Comparison { a: labels.0, b: labels.1, rows, total: row("all", "all", &all), unpaired_a, unpaired_b }
+    Ok(Comparison { a: labels.0, b: labels.1, rows, total: row("all", "all", &all), unpaired_a, unpaired_b })
 }
 
 /// One side's records of its variant, its cases in grid order and its label.
@@ -218,7 +239,7 @@ fn side(name: &str, s: Side) -> Result<(Vec<RunResult>, Vec<Case>, String), RunE
 pub fn compare(a: Side, b: Side) -> Result<Comparison, RunError> {
     let (ra, order, la) = side("A", a)?;
     let (rb, _, lb) = side("B", b)?;
-    let c = pair(&ra, &rb, &order, (la, lb));
+    let c = pair(&ra, &rb, &order, (la, lb))?;
     if c.total.pairs == 0 {
         return Err(cfg(format!(
             "campaign compare: no run of {} has a partner in {} (same slope, case and seed)",
@@ -226,6 +247,16 @@ pub fn compare(a: Side, b: Side) -> Result<Comparison, RunError> {
         )));
     }
     Ok(c)
+}
+
+/// A p value for the table: three decimals, `< 0.001` below (a rounded 0.000 would read as
+/// impossible, a rounded 0.05 as significant when it is 0.054).
+fn p_text(p: f64) -> String {
+    if p < 1e-3 {
+        "< 0.001".into()
+    } else {
+        format!("{p:.3}")
+    }
 }
 
 impl Comparison {
@@ -245,19 +276,19 @@ impl Comparison {
             let (su, wi) = (&r.success, &r.within_slip_target);
             let diff = r.slip_diff_median_mm.map_or("–".to_string(), |d| format!("{d:+.1}"));
             s.push_str(&format!(
-                "| {slope} | {} | {} | {} / {} | {} / {} | {:.2} | {} / {} | {} / {} | {:.2} | {diff} | {} of {} |\n",
+                "| {slope} | {} | {} | {} / {} | {} / {} | {} | {} / {} | {} / {} | {} | {diff} | {} of {} |\n",
                 r.case,
                 r.pairs,
                 su.a,
                 su.b,
                 su.only_a,
                 su.only_b,
-                su.p,
+                p_text(su.p),
                 wi.a,
                 wi.b,
                 wi.only_a,
                 wi.only_b,
-                wi.p,
+                p_text(wi.p),
                 r.b_slips_less,
                 r.both_succeeded,
             ));
@@ -298,10 +329,13 @@ mod tests {
         assert!((sign_test(5, 0) - 0.0625).abs() < 1e-12);
         // 1 against 9: 2 (1 + 10) / 1024
         assert!((sign_test(1, 9) - 22.0 / 1024.0).abs() < 1e-12);
-        // an even split, and an uneven one out of a large count, stay in (0, 1]
         assert_eq!(sign_test(13, 13), 1.0);
-        let p = sign_test(400, 600);
-        assert!(p > 0.0 && p < 1e-9, "{p}");
+        // large counts against exact rational sums (Python `fractions`, `math.comb`): near and
+        // far from 0.05, and beyond the range of C(n, k) and 2ⁿ in f64 (n = 4000)
+        let rel = |p: f64, want: f64| ((p - want) / want).abs();
+        assert!(rel(sign_test(950, 1050), 0.026824146240280695) < 1e-9);
+        assert!(rel(sign_test(1100, 900), 8.457089535503927e-06) < 1e-9);
+        assert!(rel(sign_test(1000, 3000), 2.4915145386299067e-229) < 1e-9);
         assert!((sign_test(2000, 2000) - 1.0).abs() < 1e-12);
     }
 
@@ -317,6 +351,8 @@ mod tests {
             rec("c", "x", 3, false, 30.0),
             rec("d", "x", 0, false, 1.0),
         ];
+        // case e (not in `order`): B alone succeeds in six seeds, p = 2 · 2⁻⁶
+        let a: Vec<RunResult> = a.into_iter().chain((0..6).map(|s| rec("e", "x", s, false, 1.0))).collect();
         let b = vec![
             rec("c", "y", 0, true, 12.0),
             rec("c", "y", 1, true, 3.0),
@@ -325,10 +361,14 @@ mod tests {
             rec("d", "y", 0, false, 2.0),
             rec("d", "y", 9, true, 2.0),
         ];
+        let b: Vec<RunResult> = b.into_iter().chain((0..6).map(|s| rec("e", "y", s, true, 1.0))).collect();
         let order = vec![("45".to_string(), "d".to_string()), ("45".to_string(), "c".to_string())];
-        let cmp = pair(&a, &b, &order, ("A".into(), "B".into()));
+        let cmp = pair(&a, &b, &order, ("A".into(), "B".into())).unwrap();
         assert_eq!((cmp.unpaired_a, cmp.unpaired_b), (0, 1));
-        assert_eq!(cmp.rows.iter().map(|r| r.case.as_str()).collect::<Vec<_>>(), ["d", "c"]);
+        assert_eq!(cmp.rows.iter().map(|r| r.case.as_str()).collect::<Vec<_>>(), ["d", "c", "e"]);
+        let e = &cmp.rows[2].success;
+        assert_eq!((e.a, e.b, e.only_a, e.only_b), (0, 6, 0, 6));
+        assert!((e.p - 0.03125).abs() < 1e-12);
         let c = &cmp.rows[1];
         assert_eq!(c.pairs, 4);
         assert_eq!((c.success.a, c.success.b, c.success.only_a, c.success.only_b), (3, 4, 0, 1));
@@ -340,13 +380,21 @@ mod tests {
         assert_eq!(c.b_slips_less, 2);
         assert!((c.slip_diff_median_mm.unwrap() + 2.0).abs() < 1e-9);
         assert_eq!(cmp.rows[0].slip_diff_median_mm, None);
-        assert_eq!(cmp.total.pairs, 5);
-        assert_eq!(cmp.total.success.only_b, 1);
+        assert_eq!(cmp.total.pairs, 11);
+        assert_eq!(cmp.total.success.only_b, 7);
+        assert!((cmp.total.success.p - sign_test(0, 7)).abs() < 1e-15);
         let md = cmp.markdown();
         assert!(
-            md.contains("| 45° | c | 4 | 3 / 4 | 0 / 1 | 1.00 | 2 / 3 | 1 / 2 | 1.00 | -2.0 | 2 of 3 |"),
+            md.contains("| 45° | c | 4 | 3 / 4 | 0 / 1 | 1.000 | 2 / 3 | 1 / 2 | 1.000 | -2.0 | 2 of 3 |"),
             "{md}"
         );
-        assert!(md.contains("| all | all | 5 |"), "{md}");
+        assert!(md.contains("| 45° | e | 6 | 0 / 6 | 0 / 6 | 0.031 |"), "{md}");
+        assert!(md.contains("| all | all | 11 |"), "{md}");
+        assert_eq!((p_text(8e-6), p_text(0.0544)), ("< 0.001".to_string(), "0.054".to_string()));
+        // a side with two runs of one slope, case and seed is refused, naming both
+        let twice =
+            [rec("c", "x", 0, true, 4.0), RunResult { id: "other".into(), ..rec("c", "x", 0, true, 4.0) }];
+        let e = pair(&twice, &b, &order, ("A".into(), "B".into())).unwrap_err().to_string();
+        assert!(e.contains("side A has two runs") && e.contains("other"), "{e}");
     }
 }
