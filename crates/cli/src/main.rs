@@ -32,7 +32,8 @@ enum Command {
     /// Run closed-loop climbs over several slopes in parallel; table as stdout, CSV and JSON.
     Sweep(simulate::SweepArgs),
     /// Run a campaign (slopes × cases × variants × seeds from a spec), resumable and shardable;
-    /// `campaign merge DIR… --out TABLE` tabulates success rates.
+    /// `campaign merge DIR… --out TABLE` tabulates success rates, `campaign compare --a DIR… --b
+    /// DIR…` compares two run for run on the same seeds.
     Campaign(campaign::CampaignArgs),
     /// Run wair's onboard controller and MPC behind newline-delimited JSON on stdin/stdout, for
     /// another simulator or a robot bridge (protocol: README, docs/protocol/).

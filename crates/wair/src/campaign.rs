@@ -175,7 +175,8 @@ fn valid_name(n: &str) -> bool {
 
 /// `45`, `12.5`: the slope as written in ids and tables.
 fn slope_name(s: f64) -> String {
-    format!("{s}")
+    // + 0: −0 is the slope 0 (one id, one pairing key)
+    format!("{}", s + 0.0)
 }
 
 impl Campaign {
@@ -806,6 +807,9 @@ variants = ["on"]
         // shards partition the runs
         let n: usize = (0..4).map(|i| c.shard(i, 4).count()).sum();
         assert_eq!(n, c.runs.len());
+        // −0 is the slope 0
+        let z = Campaign::parse(&SPEC.replace("slopes = [45.0]", "slopes = [-0.0]")).unwrap();
+        assert_eq!((z.runs[0].id.as_str(), z.cells[0].slope.as_str()), ("0deg-nominal-off-s000", "0"));
     }
 
     fn err(spec: &str) -> String {

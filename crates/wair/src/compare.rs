@@ -193,7 +193,8 @@ fn side(name: &str, s: Side) -> Result<(Vec<RunResult>, Vec<Case>, String), RunE
     let (c, by_id) = records_of(s.dirs)?;
     let dirs = s.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ");
     if by_id.is_empty() {
-        let stale: usize = s.dirs.iter().map(|d| Dir(d.clone()).records().len()).sum();
+        let distinct: BTreeSet<&PathBuf> = s.dirs.iter().collect();
+        let stale: usize = distinct.into_iter().map(|d| Dir(d.clone()).records().len()).sum();
         let why = if stale > 0 {
             format!(
                 " ({stale} records are stale: their scenarios are not what this build makes of the spec — \
