@@ -201,6 +201,8 @@ impl Campaign {
         let mut cells = Vec::new();
         let mut runs = Vec::new();
         let mut seen = std::collections::HashSet::new();
+        // run id → index in `runs`
+        let mut ids: HashMap<String, usize> = HashMap::new();
         for (g, entry) in spec.grid.iter().enumerate() {
             let field = |f: &str| format!("campaign spec: grid[{g}].{f}");
             if entry.slopes.is_empty() {
@@ -291,7 +293,8 @@ impl Campaign {
                             let id = format!("{}deg-{case}-{variant}-s{seed:03}", cell.slope);
                             // names with '-' can spell one id twice (case "a-b" with variant "c",
                             // case "a" with variant "b-c"): their records would overwrite each other
-                            if let Some(other) = runs.iter().find(|r: &&Run| r.id == id) {
+                            if let Some(&i) = ids.get(&id) {
+                                let other: &Run = &runs[i];
                                 return Err(cfg(format!(
                                     "{}: case {case:?} with variant {variant:?} gives the run id {id}, as case {:?} \
                                      with variant {:?} does: rename one",
@@ -300,6 +303,7 @@ impl Campaign {
                                     other.cell.variant
                                 )));
                             }
+                            ids.insert(id.clone(), runs.len());
                             runs.push(Run {
                                 index: runs.len(),
                                 id,
