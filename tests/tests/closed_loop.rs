@@ -275,6 +275,24 @@ fn noise_is_seeded_and_survived() {
     }
 }
 
+/// Drives whose torque lags (first-order, 3 ms: a torque bandwidth of 53 Hz) at 45°: with the
+/// swinging legs damped on the fast joint-rate tracker (`swing_bandwidth_hz`, 100 Hz by
+/// default) the climb is as without the lag (2 m, measured 3.85 mm of slip at seed 0); with
+/// the swing on the stance legs' 60 Hz rates — the controller of earlier revisions — it falls
+/// (measured: slid 0.3 m back; 2 ms fell as well, README "What it survives").
+#[test]
+fn survives_a_3_ms_motor_torque_lag() {
+    let mut lagged = Scenario::default();
+    lagged.disturbances.motors.lag_s = 0.003;
+    let mut slow_swing = lagged.clone();
+    slow_swing.estimation.joints.swing_bandwidth_hz = 60.0;
+    let s = run_all(vec![lagged, slow_swing]);
+    println!("{}\n{}", row(&s[0]), row(&s[1]));
+    assert_climbed(&s[0]);
+    assert_estimates(&s[0]);
+    assert!(s[1].fell, "the 60 Hz swing rates no longer fall with a 3 ms lag: {}", row(&s[1]));
+}
+
 /// Bad scenarios and paths are errors naming the field or path, before anything runs.
 #[test]
 fn bad_input_is_rejected() {

@@ -197,8 +197,12 @@ pub struct Estimate {
     pub gyro_bias: Vector3<f64>,
     /// Joint angles as used (the encoders'), flat (rad).
     pub joint_q: [f64; N_JOINTS],
-    /// Joint rates as used (the drives' or the filter's), flat (rad/s).
+    /// Joint rates as used by the stance legs and the leg odometry (the drives' or the
+    /// filter's at `joints.bandwidth_hz`), flat (rad/s).
     pub joint_qd: [f64; N_JOINTS],
+    /// Joint rates for the swinging legs' PD (the drives' or the filter's at
+    /// `joints.swing_bandwidth_hz`), flat (rad/s).
+    pub joint_qd_swing: [f64; N_JOINTS],
 }
 
 impl Default for Estimate {
@@ -224,6 +228,7 @@ impl Default for Estimate {
             gyro_bias: Vector3::zeros(),
             joint_q: [0.0; N_JOINTS],
             joint_qd: [0.0; N_JOINTS],
+            joint_qd_swing: [0.0; N_JOINTS],
         }
     }
 }
@@ -262,6 +267,7 @@ pub struct Estimator {
     leg: KneeLeg,
     attitude: AttitudeFilter,
     joints: JointFilter,
+    swing_joints: JointFilter,
     calib: Calibration,
     run: Option<Running>,
     t_prev: Option<f64>,
@@ -282,7 +288,8 @@ impl Estimator {
             foot_radius,
             leg: KneeLeg::from_params(params),
             attitude: AttitudeFilter::new(settings.attitude),
-            joints: JointFilter::new(settings.joints),
+            joints: JointFilter::new(settings.joints.bandwidth_hz),
+            swing_joints: JointFilter::new(settings.joints.swing_bandwidth_hz),
             calib: Calibration { t0: 0.0, n: 0, accel: Vector3::zeros(), gyro: Vector3::zeros() },
             run: None,
             t_prev: None,
@@ -334,10 +341,13 @@ impl Estimator {
         // legs first (they can fail: then nothing of the state has moved yet); the encoders'
         // angles as they are (a count is 0.38 mrad), their rates filtered unless the drives
         // report them
-        let mut joints = self.joints;
-        let qd: [f64; N_JOINTS] = match frame.qd {
-            Some(v) => v,
-            None => *joints.update(&frame.q, &self.joint_accel, dt.max(1e-6)).1,
+        let (mut joints, mut swing_joints) = (self.joints, self.swing_joints);
+        let (qd, qd_swing): ([f64; N_JOINTS], [f64; N_JOINTS]) = match frame.qd {
+            Some(v) => (v, v),
+            None => (
+                *joints.update(&frame.q, &self.joint_accel, dt.max(1e-6)).1,
+                *swing_joints.update(&frame.q, &self.joint_accel, dt.max(1e-6)).1,
+            ),
         };
         let q = &frame.q;
         let mut qh = [Vector3::zeros(); N_LEGS];
@@ -354,9 +364,10 @@ impl Estimator {
             qh[leg] = a;
             qhd[leg] = b;
         }
-        self.joints = joints;
+        (self.joints, self.swing_joints) = (joints, swing_joints);
         self.est.joint_q = frame.q;
         self.est.joint_qd = qd;
+        self.est.joint_qd_swing = qd_swing;
         self.t_prev = Some(frame.t);
         let f_b = frame.imu.accel;
         let gyro = frame.imu.gyro;

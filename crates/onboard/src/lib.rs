@@ -277,8 +277,15 @@ impl Onboard {
             self.seek_touchdown(&mut reference, &plan.schedule, &est);
         }
         let rot = layout::rotation(&est.x);
-        let state =
-            LegState { rotation: rot, q: legs_from_flat(&est.joint_q), qd: legs_from_flat(&est.joint_qd) };
+        // a swinging leg's PD on the low-lag rates, a stance leg's on the low-noise ones
+        let mut qd = legs_from_flat(&est.joint_qd);
+        let qd_swing = legs_from_flat(&est.joint_qd_swing);
+        for (leg, cmd) in reference.legs.iter().enumerate() {
+            if cmd.mode == LegMode::Swing {
+                qd[leg] = qd_swing[leg];
+            }
+        }
+        let state = LegState { rotation: rot, q: legs_from_flat(&est.joint_q), qd };
         let mut out = self.output;
         if let Err(e) = self.legs.compute(&state, &est.gravity, &reference, &mut out) {
             self.count(e);

@@ -3,28 +3,9 @@
 //! the leg, until the foot stands or the wait is over; without the setting the stance starts on
 //! the schedule.
 mod common;
-use common::{at_rest, joints, standing_attitude};
-use hrom::{layout, Input, State};
+use common::{at_rest, joints, one_swing_plan, standing_attitude};
 use nalgebra::Vector3;
-use onboard::{ActivePlan, ContactSchedule, Knots, LegMode, Onboard, OnboardSettings};
-
-/// Leg 0 swings from 0.5 s and touches down (planned) at 0.6 s; the other legs stand throughout.
-fn plan(q: &Vector3<f64>) -> ActivePlan {
-    let mut x = State::zeros();
-    for leg in 0..4 {
-        layout::set_leg_q(&mut x, leg, q);
-    }
-    layout::set_rotation(&mut x, &nalgebra::Matrix3::identity());
-    let xs = [x; 3];
-    let us = [Input::zeros(); 3];
-    let mut p = ActivePlan::default();
-    let stance = [[false, true, true, true], [true; 4]];
-    let knots = Knots { t: &[0.5, 0.6, 1.6], x: &xs, xdot: &[State::zeros(); 3], u: &us, stance: &stance };
-    let schedule =
-        ContactSchedule { period: 1.0, duty: [0.5, 1.0, 1.0, 1.0], phase_offset: [0.6, 0.0, 0.0, 0.0] };
-    p.load(&knots, schedule, 0.0).unwrap();
-    p
-}
+use onboard::{ActivePlan, LegMode, Onboard, OnboardSettings};
 
 /// Steps a robot settled at rest through its swing (0.5–0.6 s) and on to `t_down` with leg 0
 /// still lengthening (its foot moving at 0.2 m/s, not yet down), then at rest; returns leg 0's
@@ -39,7 +20,7 @@ fn touchdown(seek: bool, t_down: f64, t_late: f64) -> [(LegMode, f64); 2] {
     for k in 0..500 {
         assert!(robot.step(&at_rest(&p, &r_wb, &q, k as f64 * 1e-3), &ActivePlan::default()).status.is_ok());
     }
-    let active = plan(&q);
+    let active = one_swing_plan(&q);
     let mut seen = [(LegMode::Stance, 0.0); 2];
     let late = (t_late * 1e3).round() as usize;
     for k in 500..=late {

@@ -882,6 +882,7 @@ variants = ["on"]
             ("reduced-45", include_str!("../../../campaigns/reduced-45.toml"), 320),
             ("robustness", include_str!("../../../campaigns/robustness.toml"), 1680),
             ("terrain", include_str!("../../../campaigns/terrain.toml"), 288),
+            ("motor-lag", include_str!("../../../campaigns/motor-lag.toml"), 258),
         ] {
             let c = Campaign::parse(text).unwrap_or_else(|e| panic!("campaigns/{name}.toml: {e}"));
             assert_eq!(c.runs.len(), runs, "campaigns/{name}.toml");
