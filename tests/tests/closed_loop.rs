@@ -69,11 +69,11 @@ fn assert_estimates(s: &Summary) {
     assert!(sf <= 1.0 && sm <= 1.0, "{at}: slope error {sf}° at the end, {sm}° max after 1 s");
 }
 
-/// The paper's slopes with the defaults: 2 m each, slip ≤ 1 cm (measured 2.01–3.73 mm), at most
-/// 1 % of the loaded contact samples at the friction limit (measured 0.02–0.2 %; the Coulomb
+/// The paper's slopes with the defaults: 2 m each, slip ≤ 1 cm (measured 2.01–3.74 mm), at most
+/// 1 % of the loaded contact samples at the friction limit (measured 0.05–0.2 %; the Coulomb
 /// plant cannot exceed its cone, so this share — not the peak cone use — is what can fail),
 /// the joints below their 10 N·m limit (measured ≤ 6.5), thrust share rising with the slope, and
-/// the estimator's targets met on every one (measured at 45°: 0.0039 m/s, 0.35 mm, 0.085°,
+/// the estimator's targets met on every one (measured at 45°: 0.0041 m/s, 0.36 mm, 0.085°,
 /// 0.14° max after 1 s).
 #[test]
 fn climbs_the_papers_slopes() {
@@ -113,8 +113,9 @@ fn climbs_the_papers_slopes() {
 }
 
 /// A vertical wall and an overhang with the estimator started from θ̂ = 0: 2 m, slip ≤ 1 cm
-/// (measured 2.58 / 5.01 mm), the slope found to within 1° (measured 0.27° / 0.84° max after
-/// 1 s; 0.10° / 0.45° with one plane for every foot, `configs/single-plane.toml`), thrust
+/// (measured 2.55 / 4.24 mm), the slope found to within 1° (measured 0.22° / 0.95° max after
+/// 1 s — 120° is close to the bound, over it in 3 of seeds 0–5, README "Results"; 0.10° / 0.45°
+/// with one plane for every foot, `configs/single-plane.toml`), thrust
 /// carrying most of the weight on the wall and more than all of it on the overhang.
 #[test]
 fn climbs_a_wall_and_an_overhang() {

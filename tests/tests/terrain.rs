@@ -91,7 +91,7 @@ fn flat_then(sc: Scenario, angle: f64, name: &str) {
     );
 }
 
-/// flat → 20° with the defaults (measured: slip 2.4 mm). With one plane for every foot
+/// flat → 20° with the defaults (measured: slip 2.3 mm). With one plane for every foot
 /// (`configs/single-plane.toml`, the defaults before the foothold map) the same transition slips
 /// 31 mm and runs out of time (README, "Terrain").
 #[test]
@@ -108,7 +108,7 @@ fn flat_to_30_degrees() {
 }
 
 /// The `truth` mode is told the terrain, each foot's facet included: flat → 45°, where the
-/// estimator's runs slip 3–24 mm (within 1 cm in 9 of 16 seeds), completes (measured: slip
+/// estimator's runs slip 3–27 mm (within 1 cm in 10 of 16 seeds), completes (measured: slip
 /// 14.8 mm on the flat and 23.8 mm on the slope — over the 1 cm target, so only the climb is
 /// asserted).
 #[test]
@@ -122,17 +122,17 @@ fn steep_recipe() -> Scenario {
 }
 
 /// flat → 45° with `configs/terrain-steep.toml` (leaned for 0.6 of the slope, the stance started
-/// on the schedule): 2 m along the slope within 1 cm of slip per stance (measured: 3.2 mm; within
-/// 1 cm in 12 of 16 seeds, README "Terrain"; with the defaults 6.1 mm at this seed, within 1 cm in
-/// 9).
+/// on the schedule): 2 m along the slope within 1 cm of slip per stance (measured: 5.2 mm, 3.2 mm
+/// with the 60 Hz swing rates of earlier revisions; then within 1 cm in 12 of 16 seeds, README
+/// "Terrain"; with the defaults 8.6 mm at this seed, within 1 cm in 10).
 #[test]
 fn flat_to_45_degrees_with_the_steep_recipe() {
     flat_then(steep_recipe(), 45.0, "flat-45-steep");
 }
 
 /// 20° → 45° with the defaults: 2 m along the 45° facet without a fall and within 1 cm of
-/// slip per stance (measured: 2.9 mm on the 20° facet, 8.2 mm on the 45° one; completed in 16 of
-/// 16 seeds, within 1 cm in 11 — in 1 before the touchdown-seeking stance start, README
+/// slip per stance (measured: 2.9 mm on the 20° facet, 9.0 mm on the 45° one; completed in 16 of
+/// 16 seeds, within 1 cm in 14 — in 1 before the touchdown-seeking stance start, README
 /// "Terrain").
 #[test]
 fn twenty_to_45_degrees() {
@@ -141,8 +141,8 @@ fn twenty_to_45_degrees() {
 }
 
 /// 45° → 20° with the steep recipe: 2 m along the 20° facet without a fall (measured: slip
-/// 15.3 mm, so only the climb is asserted; the defaults, with their touchdown seek, complete it
-/// too: 8.5 mm).
+/// 15.4 mm, so only the climb is asserted; the defaults, with their touchdown seek, complete it
+/// too: 13.8 mm, 8.5 mm with the 60 Hz swing rates of earlier revisions).
 #[test]
 fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
     climbs_two_segments(steep_recipe(), [[45.0, 0.6], [20.0, 3.0]], "45-20-steep");
@@ -150,8 +150,8 @@ fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
 
 /// The crest 45° → flat with the defaults: over the crest and on along the flat without a
 /// fall — 2.6 m along the surface after a 1.5 m facet is 1.1 m on the flat, more than the 0.5 m
-/// asked for (measured: slip 22.3 mm on the 45° facet and 12.4 mm on the flat, 9.1 s on it;
-/// 15 of 16 seeds complete, none within 1 cm, one falls — seed 9; README "Terrain").
+/// asked for (measured: slip 16.0 mm on the 45° facet and 8.6 mm on the flat, 9.6 s on it;
+/// 16 of 16 seeds complete, none within 1 cm; README "Terrain").
 #[test]
 fn over_the_crest_45_degrees_to_flat() {
     climbs_two_segments(Scenario::default(), [[45.0, 1.5], [0.0, 2.0]], "crest");
