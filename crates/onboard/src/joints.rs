@@ -29,9 +29,10 @@ pub struct JointFilterSettings {
     /// destabilises, and the tracker's lag adds to the drive's (README, "What it survives": a
     /// first-order torque lag of 2 ms fails every run at 45° with 60 Hz here, 10 of 10; with
     /// 100 Hz 2 and 3 ms climb within 1 cm at 30–90° in every seed, 5 ms still fails). Without
-    /// a lag it costs nothing measurable: 0–135° within 1 cm in every seed of six as with 60 Hz;
-    /// the six terrain profiles over seeds 0–15 96 runs completed and 62 within 1 cm against 95
-    /// and 60 (sign test p 0.8).
+    /// a lag: 0–135° within 1 cm in every seed of six as with 60 Hz; the six terrain profiles
+    /// over seeds 0–31 192 runs completed and 118 within 1 cm against 190 and 110 (sign test
+    /// p 0.23); the cost is the overhangs' slope estimate (120°: over 1° after the first second
+    /// in 3 of six seeds against 1) and some slip at 45° → 20°. The thrust-less recipe keeps 60.
     pub swing_bandwidth_hz: f64,
 }
 
