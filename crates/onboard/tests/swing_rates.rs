@@ -25,18 +25,19 @@ fn run(swing_bandwidth_hz: f64, drive_rates: bool) -> Vec<([f64; N_JOINTS], hrom
             .is_ok());
     }
     let active = one_swing_plan(&q);
+    let lift = |s: f64| 0.03 * (core::f64::consts::PI * s).sin();
+    let bob = |t: f64| 0.005 * (core::f64::consts::PI * (t - 0.5) / 0.2).sin();
+    // the encoder angles at t: leg 0 lifting, the others bobbing
+    let at = |t: f64| {
+        let s = ((t - 0.5) / 0.1).clamp(0.0, 1.0);
+        let mut q_all = joints(&p, &Vector3::new(0.0, 0.0, q.z - bob(t)));
+        q_all[..3].copy_from_slice(&joints(&p, &Vector3::new(0.0, 0.0, q.z - lift(s)))[..3]);
+        q_all
+    };
     let mut out = Vec::new();
     for k in 500..700 {
         let t = k as f64 * 1e-3;
         let mut f = at_rest(&p, &r_wb, &q, t);
-        let lift = |s: f64| 0.03 * (core::f64::consts::PI * s).sin();
-        let bob = |t: f64| 0.005 * (core::f64::consts::PI * (t - 0.5) / 0.2).sin();
-        let at = |t: f64| {
-            let s = ((t - 0.5) / 0.1).clamp(0.0, 1.0);
-            let mut q_all = joints(&p, &Vector3::new(0.0, 0.0, q.z - bob(t)));
-            q_all[..3].copy_from_slice(&joints(&p, &Vector3::new(0.0, 0.0, q.z - lift(s)))[..3]);
-            q_all
-        };
         f.q = at(t);
         if drive_rates {
             let h = 1e-7;
