@@ -66,6 +66,29 @@ impl Horizon {
         }
     }
 
+    /// The μ of the friction cones at this linearisation: `μ_plan`, or `s μ_plan`
+    /// ([`crate::settings::ProblemSettings::transition_mu_scale`]) with local cones while the
+    /// feet stand across a convex edge — a front foot's ground normal more than
+    /// `transition_angle_deg` from a hind foot's and turned forward of it (a crest, or a slope
+    /// that eases): there a front foot steps onto ground that falls away from the chord the
+    /// foothold map knows, lands late, and the hind feet carry the body alone at their planned
+    /// cones' edge. A concave edge (the slope steepening ahead) keeps `μ_plan`.
+    pub(crate) fn cone_mu(&self) -> f64 {
+        let ps = &self.ps;
+        if !ps.local_cones || ps.transition_mu_scale >= 1.0 {
+            return ps.mu;
+        }
+        let cos_max = ps.transition_angle_deg.to_radians().cos();
+        let n = &self.foot_normal;
+        // legs FR, FL ahead of HR, HL; the walking direction is Ŝ's +x
+        let convex = (0..2).any(|f| (2..N_LEGS).any(|h| n[f].dot(&n[h]) < cos_max && n[f].x > n[h].x));
+        if convex {
+            ps.transition_mu_scale * ps.mu
+        } else {
+            ps.mu
+        }
+    }
+
     /// The cone axes of foot `leg`: rows `[n; t₁; t₂]` with `t₁ = ŷ × n` normalised (the x axis
     /// for `n = z`) and `t₂ = n × t₁`.
     pub(crate) fn cone_axes(&self, leg: usize) -> nalgebra::Matrix3<f64> {
@@ -313,13 +336,14 @@ impl Horizon {
     /// Max stance-knot friction-cone use `‖(u_gx,u_gy)‖ / (μ u_gz)` of the iterate over knots
     /// with u_gz > 1e-3 N.
     pub(crate) fn max_cone_use(&self, it: &Iterate) -> f64 {
+        let mu = self.cone_mu();
         let mut c: f64 = 0.0;
         for k in 0..self.n {
             for leg in 0..N_LEGS {
                 if self.force_ok[k][leg] {
                     let f = layout::grf(&it.u[k], leg);
                     if f.z > 1e-3 {
-                        c = c.max(f.xy().norm() / (self.ps.mu * f.z));
+                        c = c.max(f.xy().norm() / (mu * f.z));
                     }
                 }
             }

@@ -256,6 +256,17 @@ pub struct ProblemSettings {
     /// factorisation's round-off). For footholds on two facets (a flat approach meeting a slope).
     /// Default false.
     pub local_cones: bool,
+    /// The friction cones' margin across a convex edge, `s ∈ (0, 1]` (–): with `local_cones`,
+    /// while a front foot's ground normal ([`crate::Mpc::set_foot_normals`]) is more than
+    /// `transition_angle_deg` from a hind foot's and turned forward of it (the ground falls away
+    /// ahead: a crest, or a slope that eases), every cone is planned with `s μ` instead of `μ`.
+    /// The HROM's dynamics know one plane; across such an edge a front foot lands below the
+    /// chord the foothold map knows and late, and the hind feet carry the body alone at their
+    /// planned cones' edge. A concave edge keeps `μ`. Default 1 (no margin).
+    pub transition_mu_scale: f64,
+    /// Angle between a front and a hind foot's ground normals above which they stand on two
+    /// facets (deg, [0, 180]). Default 10.
+    pub transition_angle_deg: f64,
 }
 
 impl Default for ProblemSettings {
@@ -272,6 +283,8 @@ impl Default for ProblemSettings {
             weights: Weights::default(),
             formulation: Formulation::Full,
             local_cones: false,
+            transition_mu_scale: 1.0,
+            transition_angle_deg: 10.0,
         }
     }
 }
@@ -302,6 +315,18 @@ impl ProblemSettings {
         check_range("mu", self.mu, self.mu > 0.0, "> 0")?;
         check_range("thrust_max", self.thrust_max, self.thrust_max >= 0.0, ">= 0 N")?;
         check_range("grf_max", self.grf_max, self.grf_max > 0.0, "> 0 N")?;
+        check_range(
+            "transition_mu_scale",
+            self.transition_mu_scale,
+            self.transition_mu_scale > 0.0 && self.transition_mu_scale <= 1.0,
+            "(0, 1]",
+        )?;
+        check_range(
+            "transition_angle_deg",
+            self.transition_angle_deg,
+            (0.0..=180.0).contains(&self.transition_angle_deg),
+            "[0, 180] deg",
+        )?;
         self.formulation.validate()?;
         check_range("reference.height", self.reference.height, self.reference.height > 0.0, "> 0 m")?;
         check_range(

@@ -57,6 +57,14 @@ fn bad_friction_and_thrust() {
     }
     let ps = ProblemSettings { thrust_max: -1.0, ..Default::default() };
     assert_eq!(planner_err(ps), "thrust_max");
+    for s in [0.0, -0.5, 1.5, f64::NAN] {
+        let ps = ProblemSettings { transition_mu_scale: s, ..Default::default() };
+        assert_eq!(planner_err(ps), "transition_mu_scale");
+    }
+    for a in [-1.0, 181.0, f64::NAN] {
+        let ps = ProblemSettings { transition_angle_deg: a, ..Default::default() };
+        assert_eq!(planner_err(ps), "transition_angle_deg");
+    }
 }
 
 #[test]

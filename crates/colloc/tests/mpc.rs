@@ -98,3 +98,56 @@ fn perturbed_start_and_reset() {
     let rep = mpc.tick(1.0, &x).unwrap().report;
     assert_eq!(rep.status, ScpStatus::Converged, "{rep:?}");
 }
+
+/// The largest friction-cone use `‖f_t‖ / (μ f_n)` about each foot's normal `n[leg]` over a
+/// plan's loaded stance knots (f_n > 1 N).
+fn cone_use_about(plan: &colloc::Plan, n: &[Vector3<f64>; 4], mu: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (k, u) in plan.u.iter().enumerate() {
+        for (leg, nl) in n.iter().enumerate() {
+            let f = layout::grf(u, leg);
+            let f_n = nl.dot(&f);
+            if plan.force_ok[k][leg] && f_n > 1.0 {
+                worst = worst.max((f - nl * f_n).norm() / (mu * f_n));
+            }
+        }
+    }
+    worst
+}
+
+/// Across a convex edge (the front feet's ground turned forward of the hind feet's: a crest)
+/// every cone is planned at `transition_mu_scale · μ`; across a concave one (the slope steepens
+/// ahead), and with the scale at 1, the plan uses its cones to μ.
+#[test]
+fn a_convex_edge_is_planned_inside_the_narrower_cone() {
+    let p = Params::husky();
+    let tilt = 25f64.to_radians();
+    let ahead = |sign: f64| {
+        let f = Vector3::new(sign * tilt.sin(), 0.0, tilt.cos());
+        [f, f, Vector3::z(), Vector3::z()]
+    };
+    let run = |scale: f64, normals: [Vector3<f64>; 4]| {
+        let mut s = MpcSettings::default();
+        s.problem.local_cones = true;
+        s.problem.grf_max = 40.0;
+        s.problem.transition_mu_scale = scale;
+        let mu = s.problem.mu;
+        let mut mpc = Mpc::new(Model::new(p, 45f64.to_radians()).unwrap(), s).unwrap();
+        mpc.set_foot_normals(&normals).unwrap();
+        let x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
+        let mut worst: f64 = 0.0;
+        for i in 0..10 {
+            let plan = mpc.tick(0.02 * f64::from(i), &x).unwrap();
+            assert!(!matches!(plan.report.status, ScpStatus::QpFailed), "{:?}", plan.report);
+            worst = worst.max(cone_use_about(plan, &normals, mu));
+        }
+        worst
+    };
+    let convex = run(0.8, ahead(1.0));
+    let unscaled = run(1.0, ahead(1.0));
+    let concave = run(0.8, ahead(-1.0));
+    println!("cone use: convex, s 0.8: {convex:.3}; s 1: {unscaled:.3}; concave, s 0.8: {concave:.3}");
+    assert!(convex <= 0.8 + 1e-3, "{convex}");
+    assert!(unscaled > 0.85, "the plan uses its cones to μ without the margin: {unscaled}");
+    assert!(concave > 0.85, "a concave edge keeps μ: {concave}");
+}

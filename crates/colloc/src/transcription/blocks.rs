@@ -337,7 +337,7 @@ pub(crate) fn write_cone_mu(hz: &Horizon, a: &mut [f64], slot: usize) {
 /// The values of the local friction-cone rows ([`push_cones`] with `local`): `−[μ nᵀ; t₁ᵀ;
 /// t₂ᵀ] / F_SCALE` per foot and knot from `slot`.
 pub(crate) fn write_cone_axes(hz: &Horizon, a: &mut [f64], slot: usize) {
-    let mu = hz.ps.mu;
+    let mu = hz.cone_mu();
     for k in 0..hz.n {
         for leg in 0..N_LEGS {
             let ax = hz.cone_axes(leg);
@@ -357,13 +357,14 @@ pub(crate) fn write_cone_axes(hz: &Horizon, a: &mut [f64], slot: usize) {
 pub(crate) fn write_cones(hz: &Horizon, it: &Iterate, b: &mut [f64], (fric, thrust): (usize, usize)) {
     let thrust_on = hz.thrust_enabled();
     let local = hz.ps.local_cones;
+    let mu = hz.cone_mu();
     for k in 0..hz.n {
         for leg in 0..N_LEGS {
             let f = layout::grf(&it.u[k], leg);
             let row = fric + 3 * (N_LEGS * k + leg);
             if local {
                 let g = hz.cone_axes(leg) * f;
-                b[row] = hz.ps.mu * g.x / F_SCALE;
+                b[row] = mu * g.x / F_SCALE;
                 b[row + 1] = g.y / F_SCALE;
                 b[row + 2] = g.z / F_SCALE;
                 continue;
