@@ -140,9 +140,19 @@ fn twenty_to_45_degrees() {
     assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
 }
 
+/// 45° → 20° with the defaults (seed 0): 2 m along the 20° facet, no fall, slip ≤ 1 cm per
+/// stance (measured: 8.4 mm; 13.8 mm without the convex-edge cone margin
+/// `transition_mu_scale`, whose cones at 0.8 μ_plan keep the hind feet on the 45° facet from
+/// sliding while the front ones step onto the easier one). Not every seed: over seeds 0–31
+/// within 1 cm in 9, sliding more than 5 cm in 5 (README, Terrain).
+#[test]
+fn forty_five_to_20_degrees() {
+    let s = climbs_two_segments(Scenario::default(), [[45.0, 0.6], [20.0, 3.0]], "45-20");
+    assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
+}
+
 /// 45° → 20° with the steep recipe: 2 m along the 20° facet without a fall (measured: slip
-/// 15.4 mm, so only the climb is asserted; the defaults, with their touchdown seek, complete it
-/// too: 13.8 mm, 8.5 mm with the 60 Hz swing rates of earlier revisions).
+/// 15.4 mm, so only the climb is asserted).
 #[test]
 fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
     climbs_two_segments(steep_recipe(), [[45.0, 0.6], [20.0, 3.0]], "45-20-steep");
@@ -150,8 +160,8 @@ fn forty_five_to_20_degrees_with_the_steep_recipe_does_not_fall() {
 
 /// The crest 45° → flat with the defaults: over the crest and on along the flat without a
 /// fall — 2.6 m along the surface after a 1.5 m facet is 1.1 m on the flat, more than the 0.5 m
-/// asked for (measured: slip 16.0 mm on the 45° facet and 8.6 mm on the flat, 9.6 s on it;
-/// 16 of 16 seeds complete, none within 1 cm; README "Terrain").
+/// asked for (measured: slip 31.6 mm on the 45° facet and 3.1 mm on the flat, 9.7 s on it;
+/// over seeds 0–31 31 of 32 complete, 17 within 1 cm; README "Terrain").
 #[test]
 fn over_the_crest_45_degrees_to_flat() {
     climbs_two_segments(Scenario::default(), [[45.0, 1.5], [0.0, 2.0]], "crest");

@@ -229,14 +229,24 @@ impl Default for Scenario {
 /// 1.9 s); 35 N climbs 45° too but leaves too little for thrust-less walking (falls at 10°).
 pub const GRF_MAX_N: f64 = 40.0;
 
-/// colloc's MPC settings with the normal-force bound [`GRF_MAX_N`] and each foot's friction cone
+/// The friction-cone margin across a convex edge (`[mpc.problem] transition_mu_scale`): every
+/// cone at 0.8 μ_plan while a front foot's ground has turned forward of a hind foot's by more
+/// than 10° (a crest, a slope that eases). Measured over seeds 0–31 (README, Terrain): the crest
+/// 45° → flat within 1 cm of slip per stance in 17 of 32 runs against 0, 45° → 20° sliding more
+/// than 5 cm in 5 against 14 (within 1 cm 9 against 13); one crest run of 32 falls (none
+/// without). 0.65 makes 20° → 45° fall when applied at every transition; single slopes and
+/// concave edges are untouched.
+pub const CONVEX_EDGE_MU_SCALE: f64 = 0.8;
+
+/// colloc's MPC settings with the normal-force bound [`GRF_MAX_N`], each foot's friction cone
 /// about its own ground (`local_cones`, fed by the estimator's foothold map: README, Terrain; the
 /// colloc default keeps the planning frame's cone, which is the same plan when every normal is
-/// the plane's).
+/// the plane's) and the convex-edge margin [`CONVEX_EDGE_MU_SCALE`].
 fn default_mpc() -> MpcSettings {
     let mut m = MpcSettings::default();
     m.problem.grf_max = GRF_MAX_N;
     m.problem.local_cones = true;
+    m.problem.transition_mu_scale = CONVEX_EDGE_MU_SCALE;
     m
 }
 
