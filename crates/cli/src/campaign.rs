@@ -67,6 +67,11 @@ struct CompareArgs {
     /// B's variant (needed when B holds several).
     #[arg(long)]
     b_variant: Option<String>,
+    /// Pair the records as they were written, also those this build would not make of the spec
+    /// (another build of wair ran them): to compare two builds on the same seeds. Without it
+    /// such records are stale and left out.
+    #[arg(long)]
+    as_recorded: bool,
     /// Also write the comparison to STEM.md and STEM.json.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -239,8 +244,8 @@ fn merge(m: MergeArgs) -> Result<()> {
 }
 
 fn compare(c: CompareArgs) -> Result<()> {
-    let a = wair::compare::Side { dirs: &c.a, variant: c.a_variant.as_deref() };
-    let b = wair::compare::Side { dirs: &c.b, variant: c.b_variant.as_deref() };
+    let a = wair::compare::Side { dirs: &c.a, variant: c.a_variant.as_deref(), as_recorded: c.as_recorded };
+    let b = wair::compare::Side { dirs: &c.b, variant: c.b_variant.as_deref(), as_recorded: c.as_recorded };
     let cmp = wair::compare::compare(a, b).map_err(input)?;
     print!("{}", cmp.markdown());
     if let Some(stem) = &c.out {

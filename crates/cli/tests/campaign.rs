@@ -268,6 +268,35 @@ fn compare_the_two_variants(root: &Path, whole: &Path, shards: &[PathBuf]) {
             );
         }
     }
+    // records another build wrote (every scenario hash differs from this build's): stale, so
+    // side B has no run — unless taken as written (`--as-recorded`), when they pair as before
+    let other = root.join("other-build");
+    std::fs::create_dir_all(other.join("runs")).unwrap();
+    std::fs::copy(whole.join("spec.toml"), other.join("spec.toml")).unwrap();
+    for e in std::fs::read_dir(whole.join("runs")).unwrap().flatten() {
+        let mut rec: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(e.path()).unwrap()).unwrap();
+        rec["scenario_hash"] = "another-build".into();
+        std::fs::write(other.join("runs").join(e.file_name()), rec.to_string()).unwrap();
+    }
+    let o = compare_cmd(&[whole], Some("off"), &[&other], Some("on")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("12 records are stale") && err.contains("--as-recorded"), "{err}");
+    let as_written = root.join("as-written");
+    let out = ok(compare_cmd(&[whole], Some("off"), &[&other], Some("on"))
+        .arg("--as-recorded")
+        .arg("--out")
+        .arg(&as_written)
+        .output()
+        .unwrap());
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("(variant on, records as written)") && md.contains("6 pairs"), "{md}");
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(stem.with_extension("json")).unwrap()).unwrap();
+    let b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(as_written.with_extension("json")).unwrap()).unwrap();
+    assert_eq!(a["rows"], b["rows"], "the same records pair the same way");
     // errors: two variants and none chosen, a variant that is not there, not a campaign
     for (cmd, want) in [
         (

@@ -555,6 +555,16 @@ pub struct Timing {
 /// stale records (another scenario under the same id) are left out, and duplicate records of a
 /// run (the same run in two directories) must agree.
 pub fn records_of(dirs: &[PathBuf]) -> Result<(Campaign, BTreeMap<String, RunResult>), RunError> {
+    records_as(dirs, false)
+}
+
+/// [`records_of`], or with `as_recorded` every record of a run of the spec as it was written,
+/// stale ones included (those another build of wair made of the same spec: for comparing two
+/// builds, `campaign compare --as-recorded`).
+pub fn records_as(
+    dirs: &[PathBuf],
+    as_recorded: bool,
+) -> Result<(Campaign, BTreeMap<String, RunResult>), RunError> {
     let first = dirs.first().ok_or_else(|| cfg("campaign: no directory given".into()))?;
     let spec_of = |d: &Path| {
         std::fs::read_to_string(d.join("spec.toml")).map_err(|e| {
@@ -576,9 +586,10 @@ pub fn records_of(dirs: &[PathBuf]) -> Result<(Campaign, BTreeMap<String, RunRes
     let mut by_id: BTreeMap<String, RunResult> = BTreeMap::new();
     for d in dirs {
         for r in Dir(d.clone()).records() {
-            // stale records (another scenario under the same id) do not count
-            if hashes.get(r.id.as_str()) != Some(&r.scenario_hash.as_str()) {
-                continue;
+            // stale records (another scenario under the same id) do not count, unless asked for
+            match hashes.get(r.id.as_str()) {
+                Some(h) if as_recorded || *h == r.scenario_hash.as_str() => {}
+                _ => continue,
             }
             match by_id.get(&r.id) {
                 Some(old) if old.success != r.success || old.error != r.error => {

@@ -18,7 +18,7 @@
 //!
 //! A side is one campaign (one spec, several directories for its shards, as for a merge) and
 //! one of its variants; both sides may be the same directories with two variants.
-use crate::campaign::{cfg, median, records_of, within_slip_target, Dir, RunResult};
+use crate::campaign::{cfg, median, records_as, within_slip_target, Dir, RunResult};
 use crate::RunError;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -31,6 +31,9 @@ pub struct Side<'a> {
     pub dirs: &'a [PathBuf],
     /// The variant; `None`: the only one with records (an error if there are several).
     pub variant: Option<&'a str>,
+    /// Take every record as written, also those whose scenario is not what this build makes of
+    /// the spec (another build of wair wrote them: comparing two builds); the label says so.
+    pub as_recorded: bool,
 }
 
 /// Counts of one outcome over paired runs, and the sign test of the discordant pairs.
@@ -190,7 +193,7 @@ pub fn pair(
 
 /// One side's records of its variant, its cases in grid order and its label.
 fn side(name: &str, s: Side) -> Result<(Vec<RunResult>, Vec<Case>, String), RunError> {
-    let (c, by_id) = records_of(s.dirs)?;
+    let (c, by_id) = records_as(s.dirs, s.as_recorded)?;
     let dirs = s.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ");
     if by_id.is_empty() {
         let distinct: BTreeSet<&PathBuf> = s.dirs.iter().collect();
@@ -198,7 +201,7 @@ fn side(name: &str, s: Side) -> Result<(Vec<RunResult>, Vec<Case>, String), RunE
         let why = if stale > 0 {
             format!(
                 " ({stale} records are stale: their scenarios are not what this build makes of the spec — \
-                 written by another version of wair?)"
+                 written by another version of wair? `--as-recorded` takes them as written)"
             )
         } else {
             String::new()
@@ -232,7 +235,8 @@ fn side(name: &str, s: Side) -> Result<(Vec<RunResult>, Vec<Case>, String), RunE
         }
     }
     let records = by_id.into_values().filter(|r| r.cell.variant == variant).collect();
-    Ok((records, order, format!("{dirs} (variant {variant})")))
+    let how = if s.as_recorded { ", records as written" } else { "" };
+    Ok((records, order, format!("{dirs} (variant {variant}{how})")))
 }
 
 /// Compares side B against side A run for run (module docs). Errors: a directory that is not a
