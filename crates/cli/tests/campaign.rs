@@ -273,11 +273,11 @@ fn compare_the_two_variants(root: &Path, whole: &Path, shards: &[PathBuf]) {
     let other = root.join("other-build");
     std::fs::create_dir_all(other.join("runs")).unwrap();
     std::fs::copy(whole.join("spec.toml"), other.join("spec.toml")).unwrap();
-    for e in std::fs::read_dir(whole.join("runs")).unwrap().flatten() {
+    for path in records(whole) {
         let mut rec: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(e.path()).unwrap()).unwrap();
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         rec["scenario_hash"] = "another-build".into();
-        std::fs::write(other.join("runs").join(e.file_name()), rec.to_string()).unwrap();
+        std::fs::write(other.join("runs").join(path.file_name().unwrap()), rec.to_string()).unwrap();
     }
     let o = compare_cmd(&[whole], Some("off"), &[&other], Some("on")).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
