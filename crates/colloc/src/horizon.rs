@@ -130,11 +130,7 @@ impl Horizon {
             let lh = p.hip_offset[leg];
             let (x, y) = (p0.x + v * tc + lh.x + shift, p0.y + lh.y);
             // on the foot's own ground where it has one (a foot on another facet), else z = 0
-            let z = match grounds[leg] {
-                Some((q, n)) if n.z > 0.1 => q.z - (n.x * (x - q.x) + n.y * (y - q.y)) / n.z,
-                _ => 0.0,
-            };
-            Vector3::new(x, y, z)
+            Vector3::new(x, y, ground_height(grounds[leg], x, y))
         };
         for leg in 0..N_LEGS {
             let foot0 = foot_position(&p, x0, leg);
@@ -168,18 +164,47 @@ impl Horizon {
             }
         }
         // reference states
+        let follow = rf.follow_ground && grounds.iter().any(Option::is_some);
         for k in 0..n {
             let mut xr = State::zeros();
             let q = Vector3::from(rf.leaned_posture(self.model.slope(), &p));
             for leg in 0..N_LEGS {
                 layout::set_leg_q(&mut xr, leg, &q);
             }
-            layout::set_rotation(&mut xr, &Matrix3::identity());
-            layout::set_position(&mut xr, &Vector3::new(p0.x + v * (self.t[k] - t0), p0.y, rf.height));
-            layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, 0.0));
+            let x = p0.x + v * (self.t[k] - t0);
+            let (z, vz, rot) = if follow {
+                let (z, rate, rot) = self.ground_pose(x, p0.y);
+                (z, v * rate, rot)
+            } else {
+                (rf.height, 0.0, Matrix3::identity())
+            };
+            layout::set_rotation(&mut xr, &rot);
+            layout::set_position(&mut xr, &Vector3::new(x, p0.y, z));
+            layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, vz));
             self.xref[k] = xr;
         }
         Ok(())
+    }
+
+    /// The body reference over the feet's own grounds ([`crate::settings::Reference::follow_ground`])
+    /// with the COM at `(x, y)`: the line from the hind hips' ground to the front hips' (each pair's
+    /// mean, a foot's own ground or the plane z = 0 under its hip) gives the pitch `α` and the
+    /// COM's ground height `z_g` (the line at the COM); the COM `h / cos α` above it, so `h` from
+    /// the line. Returns `(z_g + h / cos α, tan α, R_y(−α))`: the height (m), its rate per metre
+    /// along x (–) and the attitude (nose up for ground that rises ahead).
+    fn ground_pose(&self, x: f64, y: f64) -> (f64, f64, Matrix3<f64>) {
+        let p = &self.model.params;
+        let pair = |legs: [usize; 2]| {
+            let hx = 0.5 * (p.hip_offset[legs[0]].x + p.hip_offset[legs[1]].x);
+            let z = legs.map(|leg| ground_height(self.foot_ground[leg], x + hx, y + p.hip_offset[leg].y));
+            (hx, 0.5 * (z[0] + z[1]))
+        };
+        let ((xf, zf), (xh, zh)) = (pair([0, 1]), pair([2, 3]));
+        let slope = (zf - zh) / (xf - xh);
+        let alpha = slope.atan();
+        let z_com = zh - slope * xh;
+        let rot = *nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -alpha).matrix();
+        (z_com + self.ps.reference.height / alpha.cos(), slope, rot)
     }
 
     /// Knot times from `t0` (first interval shortened to reach the knot grid), interval steps,
@@ -352,6 +377,15 @@ impl Horizon {
     }
 }
 
+/// Height of a foot's own ground (a point on it and its normal, planning frame) at `(x, y)` (m);
+/// the plane z = 0 without one, or for ground steeper than ≈ 84° against the planning frame.
+fn ground_height(ground: Option<(Vector3<f64>, Vector3<f64>)>, x: f64, y: f64) -> f64 {
+    match ground {
+        Some((q, n)) if n.z > 0.1 => q.z - (n.x * (x - q.x) + n.y * (y - q.y)) / n.z,
+        _ => 0.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::Horizon;
@@ -373,6 +407,60 @@ mod tests {
             }
         }
         least
+    }
+
+    /// `follow_ground`: the body reference rises and pitches with the ground under the front
+    /// hips (exactly the line from the hind hips' ground to the front hips'), and without a
+    /// foot's own ground it is the plain reference, bit for bit.
+    #[test]
+    fn the_reference_follows_the_feet_grounds() {
+        use hrom::{layout, State};
+        use nalgebra::Vector3;
+        let mut s = MpcSettings::default();
+        s.problem.reference.follow_ground = true;
+        let h = s.problem.reference.height;
+        let model = hrom::Model::new(hrom::Params::husky(), 0.0).unwrap();
+        let p = model.params;
+        let mut x0 = State::zeros();
+        layout::set_position(&mut x0, &Vector3::new(0.0, 0.0, h));
+        for leg in 0..N_LEGS {
+            layout::set_leg_q(&mut x0, leg, &Vector3::new(0.0, 0.0, 0.3));
+        }
+        let mut plain = Horizon::new(model, s.problem);
+        plain.ps.reference.follow_ground = false;
+        let mut hz = Horizon::new(model, s.problem);
+        // no foot on another ground: the plain reference
+        plain.set(0.0, &x0).unwrap();
+        hz.set(0.0, &x0).unwrap();
+        assert_eq!(hz.xref, plain.xref);
+        // front feet on a 30° ramp rising from x = 0.1 m
+        let a = 30f64.to_radians();
+        let ramp = Some((Vector3::new(0.1, 0.0, 0.0), Vector3::new(-a.sin(), 0.0, a.cos())));
+        for h in [&mut hz, &mut plain] {
+            h.foot_ground = [ramp, ramp, None, None];
+            h.set(0.0, &x0).unwrap();
+        }
+        let xf = 0.5 * (p.hip_offset[0].x + p.hip_offset[1].x);
+        let xh = 0.5 * (p.hip_offset[2].x + p.hip_offset[3].x);
+        for k in 0..hz.n {
+            let (r, c) = (&hz.xref[k], layout::position(&hz.xref[k]));
+            let zf = (c.x + xf - 0.1) * a.tan();
+            let slope = zf / (xf - xh);
+            let alpha = slope.atan();
+            assert!((c.z - (-slope * xh + h / alpha.cos())).abs() < 1e-12, "knot {k}: {c}");
+            // nose up by α, rising at v tan α
+            let x_axis = layout::rotation(r).column(0).into_owned();
+            assert!((x_axis - Vector3::new(alpha.cos(), 0.0, alpha.sin())).norm() < 1e-12);
+            let v = layout::velocity(r);
+            assert!((v.z - v.x * slope).abs() < 1e-12 && v.x > 0.0);
+            // follow off: level, h above the plane
+            let cp = layout::position(&plain.xref[k]);
+            assert_eq!((cp.x, cp.z), (c.x, h));
+            assert_eq!(layout::rotation(&plain.xref[k]), nalgebra::Matrix3::identity());
+        }
+        // the ramp reaches the front hips within the horizon: the reference rises and pitches up
+        let last = layout::position(&hz.xref[hz.n - 1]);
+        assert!(last.z > h + 0.01, "{last}");
     }
 
     /// The cause of the thrust-less trot's falls, and its cure: with GRF linear between knots,

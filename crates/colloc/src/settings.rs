@@ -73,6 +73,17 @@ pub struct Reference {
     /// the feet with lever `h`, and the hind feet and joints carry the difference; thrust takes it
     /// in the paper. The posture reference (φ, r) leans with the feet. Default 0.
     pub lean: f64,
+    /// Body reference over the feet's own grounds (m, rad; a terrain of several facets): while a
+    /// foot has a ground other than the planning plane, the COM reference is `height` above the
+    /// line from the hind hips' ground to the front hips' and pitched along it (nose up where
+    /// the ground rises ahead), instead of `height` above the plane and level with it; without
+    /// such a ground it is the plain reference, bit for bit. Default false. Measured (README,
+    /// Terrain): told the terrain (`truth`) the thrust-less recipe climbs flat → 30° and
+    /// flat → 20° within 1 cm (6.4 and 8.1 mm against 32.0 and 27.8 mm); with the estimator's
+    /// foothold map it slips more at concave edges (the defaults with it, six profiles × seeds
+    /// 0–7: 21 of 48 runs within 1 cm against 36) and did not save the thrust-less recipe (which
+    /// needed the plane kept level sideways, `estimation.plane.level_sideways`).
+    pub follow_ground: bool,
 }
 
 impl Reference {
@@ -104,7 +115,7 @@ impl Reference {
 
 impl Default for Reference {
     fn default() -> Self {
-        Self { speed: 0.15, height: 0.2585, posture: [0.0, 0.0, 0.30], lean: 0.0 }
+        Self { speed: 0.15, height: 0.2585, posture: [0.0, 0.0, 0.30], lean: 0.0, follow_ground: false }
     }
 }
 
