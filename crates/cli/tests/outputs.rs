@@ -228,10 +228,10 @@ fn stances_csv_has_every_stance_of_the_summary() {
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name}"));
     let lines: Vec<&str> = lines.collect();
-    // every column a number but `name`, and `control_lag_ms` (the last) empty for a contact the
-    // controller never took as a stance
+    // every column a number but `name`, and `control_lag_ms` (the last but one) empty for a
+    // contact the controller never took as a stance
     let lag_col = col("control_lag_ms");
-    assert_eq!(lag_col, header.len() - 1);
+    assert_eq!(lag_col, header.len() - 2);
     let rows: Vec<Vec<f64>> = lines
         .iter()
         .map(|l| {
@@ -246,9 +246,14 @@ fn stances_csv_has_every_stance_of_the_summary() {
     let mut lags: Vec<f64> = lines
         .iter()
         .filter_map(|l| {
-            l.rsplit(',').next().filter(|v| !v.is_empty()).map(|v| v.parse::<f64>().expect("a lag"))
+            l.split(',').nth(lag_col).filter(|v| !v.is_empty()).map(|v| v.parse::<f64>().expect("a lag"))
         })
         .collect();
+    // the stances' contact dropouts add up to the summary's
+    let dropouts_col = col("dropouts");
+    let dropouts: u64 =
+        lines.iter().map(|l| l.split(',').nth(dropouts_col).unwrap().parse::<u64>().expect("a count")).sum();
+    assert_eq!(dropouts, s["contact_dropouts"].as_u64().expect("contact_dropouts"));
     assert!(!lags.is_empty(), "no stance the controller took");
     let median = wair::summary::quantile(&mut lags, 0.5);
     let p50 = s["control_lag_ms_p50"].as_f64().expect("control_lag_ms_p50");

@@ -40,6 +40,11 @@ pub struct StanceRecord {
     /// off before the flag rises, a foot touching down again within a stance of the controller's
     /// already matched, or a foot already down at the run's start.
     pub control_lag: Option<f64>,
+    /// Contact dropouts within the stance (–): the times the foot's contact came back after
+    /// fewer contact-free steps than the stance release. A handful is a foot settling; a contact
+    /// that drops out every other step is the plant's soft contact chattering at its solver
+    /// substep (README, Known problems), and the stance's slip is then partly the plant's.
+    pub dropouts: u32,
 }
 
 /// What a run did on one terrain segment (the COM over it, or a foot on it).
@@ -70,6 +75,7 @@ struct OpenStance {
     control_lag: Option<f64>,
     /// `control_lag` is settled (matched, or this contact cannot be matched any more).
     lag_settled: bool,
+    dropouts: u32,
 }
 
 /// Accumulates the metrics of a run, one [`Metrics::update`] per physics step.
@@ -189,6 +195,9 @@ impl Metrics {
                 s.max_slip = s.max_slip.max(s.last_slip);
                 s.peak_cone_use = s.peak_cone_use.max(cu.unwrap_or(0.0));
                 s.t_last = m.t;
+                if s.gap > 0 {
+                    s.dropouts += 1;
+                }
                 s.gap = 0;
             } else if let Some(s) = self.open[leg].as_mut() {
                 // a flag rising in a contact-free step of an open stance is still its own
@@ -239,6 +248,7 @@ impl Metrics {
             segment: s.segment,
             touchdown: s.touchdown,
             control_lag: s.control_lag,
+            dropouts: s.dropouts,
         });
     }
 
@@ -364,6 +374,24 @@ mod tests {
         let mut all = mt.control_lags();
         all.sort_by(f64::total_cmp);
         assert_eq!(all.len(), 2);
+    }
+
+    /// A contact that drops out for fewer steps than the release keeps its stance and counts
+    /// each return: leg 0 chatters (off every other step, 5 times), leg 1 lifts off once for
+    /// the release and lands again (a new stance, no dropout), leg 2 stands throughout.
+    #[test]
+    fn dropouts_count_the_contact_returns_within_a_stance() {
+        let contact = |k: usize| [!(3..=11).contains(&k) || k % 2 == 0, !(5..=7).contains(&k), true, false];
+        let mt = steps(3, 16, contact, |_| [true; N_LEGS]);
+        let of = |leg: usize| -> Vec<u32> {
+            let mut v: Vec<_> = mt.stances.iter().filter(|s| s.leg == leg).collect();
+            v.sort_by(|a, b| a.t_start.total_cmp(&b.t_start));
+            v.iter().map(|s| s.dropouts).collect()
+        };
+        assert_eq!(of(0), vec![5]);
+        assert_eq!(of(1), vec![0, 0]);
+        assert_eq!(of(2), vec![0]);
+        assert!(of(3).is_empty());
     }
 
     /// A flag that rises while an open stance's foot is briefly off the ground (fewer steps than

@@ -32,7 +32,8 @@
 //! Per cell: runs, successes (reached the distance without a fall), those of them with no stance
 //! slipping over 1 cm ([`SLIP_TARGET_MM`]), the 95 % Wilson interval
 //! of the success rate, median and max slip, median thrust share and friction-limit share,
-//! the controller's lowest μ_plan, and the failures by kind. Only deterministic numbers go into
+//! the controller's lowest μ_plan, the runs with a chattering stance (a plant-fidelity flag,
+//! [`crate::Summary::chattering_stances`]), and the failures by kind. Only deterministic numbers go into
 //! the table, so a sharded campaign merges to the same bytes as an unsharded one; wall times
 //! are reported separately ([`Timing`]). Two campaigns on the same seeds are compared run for run by
 //! [`crate::compare`].
@@ -520,6 +521,10 @@ pub struct CellRow {
     pub mu_plan_lowest_median: f64,
     /// Runs in which the adaptation answered a slip (–).
     pub runs_with_slips: u64,
+    /// Runs with a chattering stance (the plant's contact, [`crate::Summary::chattering_stances`])
+    /// (–): their slip is partly the plant's.
+    #[serde(default)]
+    pub runs_with_chatter: u64,
     /// Failures by kind (`slid`, `tilted`, `torso contact`, `time cap`, `error`).
     pub failures: BTreeMap<String, u64>,
 }
@@ -669,6 +674,7 @@ fn cell_row(cell: &Cell, expected: u64, rs: &[&RunResult]) -> CellRow {
         climbed_median_m: median(&mut col(&|s| s.climbed_m)),
         mu_plan_lowest_median: median(&mut col(&|s| s.robustness.mu_plan_lowest)),
         runs_with_slips: sums.iter().filter(|s| s.robustness.slips_detected > 0).count() as u64,
+        runs_with_chatter: sums.iter().filter(|s| s.chattering_stances > 0).count() as u64,
         failures,
     }
 }
@@ -691,9 +697,9 @@ impl Table {
     pub fn markdown(&self) -> String {
         let mut s = format!("Campaign `{}`: {} of {} runs.\n\n", self.name, self.runs, self.expected);
         s.push_str(
-            "| slope | case | variant | runs | success | 95 % CI | success, slip ≤ 1 cm | slip median / max (mm) | thrust share | at limit | μ_plan lowest | failures |\n",
+            "| slope | case | variant | runs | success | 95 % CI | success, slip ≤ 1 cm | slip median / max (mm) | thrust share | at limit | μ_plan lowest | chattering | failures |\n",
         );
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &self.cells {
             let runs = if r.runs == r.expected {
                 format!("{}", r.runs)
@@ -701,7 +707,7 @@ impl Table {
                 format!("{} of {}", r.runs, r.expected)
             };
             s.push_str(&format!(
-                "| {}° | {} | {} | {} | {:.0} % | {:.0}–{:.0} % | {} | {:.1} / {:.1} | {:.1} % | {:.2} % | {:.2} | {} |\n",
+                "| {}° | {} | {} | {} | {:.0} % | {:.0}–{:.0} % | {} | {:.1} / {:.1} | {:.1} % | {:.2} % | {:.2} | {} | {} |\n",
                 r.cell.slope,
                 r.cell.case,
                 r.cell.variant,
@@ -715,6 +721,7 @@ impl Table {
                 100.0 * r.thrust_share_median,
                 100.0 * r.limit_share_median,
                 r.mu_plan_lowest_median,
+                r.runs_with_chatter,
                 Self::failures(r),
             ));
         }
@@ -724,11 +731,11 @@ impl Table {
     /// The table as CSV (numbers at full precision).
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "slope_deg,case,variant,expected,runs,successes,within_slip_target,success_rate,ci_low,ci_high,slip_median_mm,slip_max_mm,thrust_share_median,limit_share_median,climbed_median_m,mu_plan_lowest_median,runs_with_slips,failures\n",
+            "slope_deg,case,variant,expected,runs,successes,within_slip_target,success_rate,ci_low,ci_high,slip_median_mm,slip_max_mm,thrust_share_median,limit_share_median,climbed_median_m,mu_plan_lowest_median,runs_with_slips,runs_with_chatter,failures\n",
         );
         for r in &self.cells {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
                 r.cell.slope,
                 r.cell.case,
                 r.cell.variant,
@@ -746,6 +753,7 @@ impl Table {
                 r.climbed_median_m,
                 r.mu_plan_lowest_median,
                 r.runs_with_slips,
+                r.runs_with_chatter,
                 Self::failures(r),
             ));
         }
@@ -941,6 +949,19 @@ variants = ["on"]
         // slips of the four summaries: 3, 4, 10, 12 mm
         assert_eq!((row.slip_median_mm, row.slip_max_mm), (7.0, 12.0));
         assert_eq!(row.failures, BTreeMap::from([("error".into(), 1), ("slid".into(), 1)]));
+        assert_eq!(row.runs_with_chatter, 0);
+        // a run with a chattering stance is counted, and shows in the CSV and the Markdown
+        let mut chatter = rec(true, 4.0, "", None);
+        chatter.summary.as_mut().unwrap().chattering_stances = 3;
+        let refs: Vec<&RunResult> = rs.iter().chain([&chatter]).collect();
+        let row = cell_row(&rs[0].cell, 6, &refs);
+        assert_eq!(row.runs_with_chatter, 1);
+        let table = Table { name: "t".into(), expected: 6, runs: 6, cells: vec![row] };
+        let csv = table.csv();
+        let (head, line) = csv.split_once('\n').unwrap();
+        let at = head.split(',').position(|h| h == "runs_with_chatter").unwrap();
+        assert_eq!(line.split(',').nth(at), Some("1"));
+        assert!(table.markdown().contains("| chattering |"));
     }
 
     #[test]

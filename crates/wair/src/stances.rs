@@ -6,9 +6,10 @@
 //! touchdown and its angle, touchdown and lift-off time, the touchdown point (ball centre, S₀ —
 //! the plant's frame, that of the first segment) and its arc length along the profile, the
 //! largest and the final tangential displacement from it along the surface (the summary's slip),
-//! the stance's peak friction-cone use, and when the controller took the foot against its
+//! the stance's peak friction-cone use, when the controller took the foot against its
 //! touchdown ([`sim::StanceRecord::control_lag`], ms; empty for a contact it never took as a
-//! stance). Measured in the plant (truth), like every metric.
+//! stance), and its contact dropouts ([`sim::StanceRecord::dropouts`]). Measured in the plant
+//! (truth), like every metric.
 use crate::error::RunError;
 use sim::{Metrics, Plant};
 use std::fmt::Write as _;
@@ -17,7 +18,7 @@ use wairlog::LEG_NAMES;
 
 /// The CSV header.
 pub const HEADER: &str = "leg,name,segment,angle_deg,t_start_s,t_end_s,touchdown_x_m,touchdown_y_m,\
-touchdown_z_m,touchdown_arc_m,max_slip_mm,final_slip_mm,peak_cone_use,control_lag_ms";
+touchdown_z_m,touchdown_arc_m,max_slip_mm,final_slip_mm,peak_cone_use,control_lag_ms,dropouts";
 
 /// The stances of `metrics` (finished: [`Metrics::finish`]) on `plant`'s terrain as CSV text.
 pub fn to_csv(metrics: &Metrics, plant: &Plant) -> String {
@@ -32,7 +33,7 @@ pub fn to_csv(metrics: &Metrics, plant: &Plant) -> String {
         let lag = s.control_lag.map_or(String::new(), |l| format!("{:.0}", l * 1e3));
         let _ = writeln!(
             out,
-            "{},{},{},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.4},{}",
+            "{},{},{},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.4},{},{}",
             s.leg,
             LEG_NAMES[s.leg % 4],
             s.segment,
@@ -46,7 +47,8 @@ pub fn to_csv(metrics: &Metrics, plant: &Plant) -> String {
             s.max_slip * 1e3,
             s.final_slip * 1e3,
             s.peak_cone_use,
-            lag
+            lag,
+            s.dropouts
         );
     }
     out

@@ -128,7 +128,19 @@ pub struct Summary {
     /// Disturbances applied and the controller's answers ([`crate::faults`]).
     #[serde(default)]
     pub robustness: crate::faults::Robustness,
+    /// Contact dropouts over all stances ([`sim::StanceRecord::dropouts`], –): a plant-fidelity
+    /// flag — the soft contact chattering at the solver substep makes a foot slide below μ.
+    #[serde(default)]
+    pub contact_dropouts: u64,
+    /// Stances with at least [`CHATTERING_DROPOUTS`] dropouts (–).
+    #[serde(default)]
+    pub chattering_stances: u64,
 }
+
+/// Dropouts from which a stance counts as chattering (–): a foot settling drops out a few
+/// times at most; measured in the thrust-less recipe's stances on a 30° ramp, 8 and 52 in two
+/// stances of one foot chattering, at most 3 per quarter second in the truth mode's same run.
+pub const CHATTERING_DROPOUTS: u32 = 5;
 
 /// What the run did on one terrain segment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -158,6 +170,9 @@ pub struct StanceSlip {
     pub t_end_s: f64,
     /// Largest tangential foot displacement in it (mm).
     pub slip_mm: f64,
+    /// Its contact dropouts ([`sim::StanceRecord::dropouts`], –).
+    #[serde(default)]
+    pub dropouts: u32,
 }
 
 /// Statistics of the MPC ticks of a run (the initialisation solve excluded).
@@ -355,8 +370,11 @@ impl Summary {
                     t_start_s: s.t_start,
                     t_end_s: s.t_end,
                     slip_mm: s.max_slip * 1e3,
+                    dropouts: s.dropouts,
                 })
                 .collect(),
+            contact_dropouts: m.stances.iter().map(|s| u64::from(s.dropouts)).sum(),
+            chattering_stances: m.stances.iter().filter(|s| s.dropouts >= CHATTERING_DROPOUTS).count() as u64,
         }
     }
 
@@ -375,6 +393,13 @@ impl Summary {
                 format!("{:.2} % of loaded contact samples", self.cone_limit_fraction * 100.0),
             ),
             ("max slip / stance", format!("{:.2} mm", self.max_slip_m * 1e3)),
+            (
+                "contact dropouts",
+                format!(
+                    "{} ({} stances chattering, ≥ {CHATTERING_DROPOUTS} each)",
+                    self.contact_dropouts, self.chattering_stances
+                ),
+            ),
             ("thrust mean / peak", format!("{:.1} / {:.1} N", self.mean_thrust_n, self.peak_thrust_n)),
             ("thrust share", format!("{:.1} %", self.thrust_share * 100.0)),
             ("peak joint torque", format!("{:.2} N·m", self.peak_joint_torque_nm)),
