@@ -167,6 +167,51 @@ fn over_the_crest_45_degrees_to_flat() {
     climbs_two_segments(Scenario::default(), [[45.0, 1.5], [0.0, 2.0]], "crest");
 }
 
+fn thrustless_recipe() -> Scenario {
+    Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap()
+}
+
+/// Thrusters off, flat → 30° with the thrust-less recipe and the estimator: 2 m along the slope
+/// without a fall, the flat within 1 cm (measured: 2.2 mm on the flat, 60.1 mm on the slope — the
+/// recipe's encoder drag on a 30° slope, 59 mm on the infinite one, README "Thrusters off"; so
+/// the slope's slip is not asserted). It needs the plane kept level sideways
+/// (`[estimation.plane] level_sideways`, in the recipe): without it the plane through footholds
+/// on both facets rolls Ŝ and the body rolls over (fell at 0.80 m at this seed).
+#[test]
+fn thrustless_flat_to_30_degrees_with_the_recipe() {
+    let sc = thrustless_recipe();
+    assert!(sc.estimation.plane.level_sideways, "the recipe keeps the plane level sideways");
+    let s = climbs_two_segments(sc, [[0.0, 0.6], [30.0, 3.0]], "thrustless-30");
+    assert!(s.segments[0].max_slip_mm <= 10.0, "flat: {} mm", s.segments[0].max_slip_mm);
+    assert_eq!(s.thrust_share, 0.0);
+}
+
+/// Thrusters off, flat → 20° with the thrust-less recipe and the estimator: 2 m along the slope
+/// within 1 cm of slip per stance (measured: 4.0 mm; seeds 0–3 2.6–5.7 mm; 57.6 mm before the
+/// plane was kept level sideways, and two seeds of four then ran out of time).
+#[test]
+fn thrustless_flat_to_20_degrees_with_the_recipe() {
+    let sc = thrustless_recipe();
+    let s = climbs_two_segments(sc, [[0.0, 0.6], [20.0, 3.0]], "thrustless-20");
+    assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
+}
+
+/// Thrusters off, flat → 30° with the thrust-less recipe, told the terrain (`truth`) and the
+/// body reference over the feet's grounds (`[mpc.problem.reference] follow_ground`): 2 m along
+/// the slope, no fall, slip ≤ 1 cm per stance (measured: 6.4 mm; 32.0 mm with the recipe's level
+/// reference, so without the setting this fails). With the estimator the recipe needs the plane
+/// kept level sideways instead (the test above; before that it fell at the corner with or
+/// without `follow_ground`, 0.53–0.88 m over seeds 0–3; README, Terrain).
+#[test]
+fn thrustless_flat_to_30_told_the_terrain_with_the_ground_following_reference() {
+    let mut sc = thrustless_recipe();
+    sc.estimator = wair::Estimator::Truth;
+    sc.mpc.problem.reference.follow_ground = true;
+    let s = climbs_two_segments(sc, [[0.0, 0.6], [30.0, 3.0]], "thrustless-30-truth-follow");
+    assert!(s.max_slip_m <= 0.01, "slip {} mm", s.max_slip_m * 1e3);
+    assert_eq!(s.thrust_share, 0.0);
+}
+
 /// Bad profiles are errors naming the segment and the field, before anything runs.
 #[test]
 fn bad_profiles_are_rejected() {

@@ -460,6 +460,13 @@ impl Estimator {
         }
         let n_old = *run.plane.normal();
         run.plane.refit(&(axes * run.kf.position()));
+        if self.settings.plane.level_sideways {
+            // the horizontal normal of the walking direction's vertical plane
+            let side = g_o.cross(&run.heading);
+            if side.norm() > 1e-6 {
+                run.plane.level_along(&side.normalize());
+            }
+        }
         let n_new = *run.plane.normal();
         if run.plane.settled() {
             // carried along as the ground turns: a flat approach's heading becomes a wall's "up"

@@ -43,6 +43,16 @@ pub struct PlaneSettings {
     pub prior_weight: f64,
     /// Decay time of the level prior (s). Default 0.02.
     pub prior_s: f64,
+    /// Keep the plane level sideways: its normal in the vertical plane of the walking direction
+    /// ([`GroundPlane::level_along`] after every refit; the estimator's Ŝ then has no roll
+    /// against gravity). For profiles extruded sideways — the terrains wair walks — where a
+    /// plane fitted through footholds that stand on two facets (a front foot on the new slope,
+    /// the other on the old one) tilts sideways, and Ŝ with it: the MPC's reference is level in
+    /// Ŝ and its gravity `g_S(θ̂)` has no lateral part, so a tilted Ŝ rolls the body. Default
+    /// false (a genuine side slope would be levelled away). Measured (README, Terrain): the
+    /// thrust-less recipe falls at flat → 30° in every seed without it (0.53–0.88 m, seeds 0–3)
+    /// and climbs 2.6 m in every seed with it.
+    pub level_sideways: bool,
 }
 
 /// Weight of the level prior below which it has faded and the footholds carry the fit (m²;
@@ -63,7 +73,7 @@ impl PlaneSettings {
 
 impl Default for PlaneSettings {
     fn default() -> Self {
-        Self { memory_s: 1.0, facet_memory_s: 0.3, prior_weight: 0.1, prior_s: 0.02 }
+        Self { memory_s: 1.0, facet_memory_s: 0.3, prior_weight: 0.1, prior_s: 0.02, level_sideways: false }
     }
 }
 
@@ -181,6 +191,19 @@ impl GroundPlane {
         self.d = self.n.dot(&mu);
     }
 
+    /// Removes the normal's component along `side` (a unit vector, O frame: the horizontal normal
+    /// of the vertical plane the normal is kept in), keeping the plane through the footholds'
+    /// centroid ([`PlaneSettings::level_sideways`]). A normal along `side` itself is kept.
+    pub fn level_along(&mut self, side: &Vector3<f64>) {
+        let n = self.n - side * side.dot(&self.n);
+        if n.norm() > 1e-9 {
+            self.n = n.normalize();
+            if self.w > 1e-9 {
+                self.d = self.n.dot(&(self.s1 / self.w));
+            }
+        }
+    }
+
     /// Axes of Ŝ in O (columns x̂, ŷ, n̂): x the walking direction `heading` (a horizontal unit
     /// vector, O frame) projected on the plane (module docs).
     pub fn slope_axes(&self, heading: &Vector3<f64>) -> Matrix3<f64> {
@@ -199,6 +222,29 @@ impl GroundPlane {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Footholds on a plane tilted sideways (left feet 13 mm higher over a 9 cm track, the
+    /// fit across a transition): levelled along y, the normal has no y part and the plane still
+    /// passes through the footholds' centroid.
+    #[test]
+    fn levelled_sideways_the_normal_loses_its_roll() {
+        let feet = [(0.2, -0.045, 0.0), (0.2, 0.045, 0.013), (-0.2, -0.045, 0.0), (-0.2, 0.045, 0.013)]
+            .map(|(x, y, z)| Vector3::new(x, y, z - 0.3));
+        let mut g = GroundPlane::new(PlaneSettings::default(), &Vector3::new(0.0, 0.0, -0.3));
+        for _ in 0..100 {
+            g.decay(0.01, false);
+            for f in &feet {
+                g.add(f, 0.01);
+            }
+            g.refit(&Vector3::zeros());
+        }
+        assert!(g.normal().y.abs() > 0.1, "the fit rolls: {}", g.normal());
+        g.level_along(&Vector3::y());
+        let n = *g.normal();
+        assert!(n.y.abs() < 1e-15 && (n.norm() - 1.0).abs() < 1e-12 && n.z > 0.99, "{n}");
+        let centroid = feet.iter().sum::<Vector3<f64>>() / 4.0;
+        assert!((n.dot(&centroid) - g.offset()).abs() < 1e-12);
+    }
 
     /// Four footholds on a 45° plane after the prior has decayed: the plane exactly.
     #[test]

@@ -764,5 +764,6 @@ mod tests {
         assert_eq!((s.gait, s.lean, s.mu_plan), (GaitKind::WalkingTrot, 1.0, 0.85));
         assert_eq!(s.mpc.problem.reference.height, 0.20);
         assert_eq!(s.leg_control.kd_stance, [0.3; 3]);
+        assert!(s.estimation.plane.level_sideways);
     }
 }
