@@ -137,8 +137,9 @@ fn climbs_a_wall_and_an_overhang() {
 }
 
 /// The thrust-less recipe (`configs/thrustless.toml`) with the estimator: 2 m within 1 cm of slip
-/// per stance at 0° and 20° (measured 2.42 / 9.76 mm — 20° is close to the bound); at 30° and 38°
-/// it still climbs the 2 m without a fall, but one front foot drags 59 / 48 mm per stance (README,
+/// per stance at 0° and 20° (measured 2.27 / 4.45 mm; 2.42 / 9.76 mm before the recipe kept the
+/// plane level sideways); at 30° and 38° it still climbs the 2 m without a fall, but one front
+/// foot drags 57 / 50 mm per stance (README,
 /// "Thrusters off"; the cause: the next test but one) — the claim guarded there is the climb, not
 /// the slip.
 #[test]
@@ -178,8 +179,9 @@ fn thrustless_recipe_in_truth_mode_at_30_degrees() {
 /// within 1–2 ms, the encoders' α–β tracker (60 Hz) follows in ≈ 10 ms, and the recipe's stance
 /// damping acts on rates that still say "descending" — the foot slides from its first
 /// millisecond down. With joint drives that report their rates (`[sensors] joint_rates = true`,
-/// σ 0.01 rad/s) the same recipe holds 30° within 1 cm (measured 3.5 mm at seed 0, 3.9 mm at
-/// seed 1, against 59.4 mm on the encoders; README, "Thrusters off").
+/// σ 0.01 rad/s) the same recipe holds 30° within 1 cm (measured 7.9 mm at seed 0, 8.1 mm at
+/// seed 1, against 56.8 mm on the encoders; 3.5 / 3.9 mm before the recipe kept the plane level
+/// sideways; README, "Thrusters off").
 #[test]
 fn thrustless_recipe_with_drive_reported_joint_rates_at_30_degrees() {
     let mut recipe = Scenario::from_toml(include_str!("../../configs/thrustless.toml")).unwrap();
