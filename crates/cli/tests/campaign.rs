@@ -213,6 +213,7 @@ fn compare_the_two_variants(root: &Path, whole: &Path, shards: &[PathBuf]) {
                 .unwrap();
             assert_eq!(r["success"][side], cell["successes"], "{r}");
             assert_eq!(r["within_slip_target"][side], cell["within_slip_target"], "{r}");
+            assert_eq!(r["chattering"][side], cell["runs_with_chatter"], "{r}");
         }
         let p = r["success"]["p"].as_f64().unwrap();
         assert!(p > 0.0 && p <= 1.0);

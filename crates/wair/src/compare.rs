@@ -14,7 +14,10 @@
 //!   discordant pair ([`sign_test`]). A p of 0.05 or less says the two differ on these seeds;
 //!   a larger p says the seeds do not tell them apart, not that they are equal;
 //! - over the pairs where both succeeded, the median of B's worst stance slip minus A's (mm)
-//!   and the pairs in which B's is smaller.
+//!   and the pairs in which B's is smaller;
+//! - the runs of each side with a chattering stance (a plant-fidelity flag,
+//!   [`crate::Summary::chattering_stances`]): where one side's runs chatter and the other's do
+//!   not, part of the difference in slip is the plant's contact, not the controller.
 //!
 //! A side is one campaign (one spec, several directories for its shards, as for a merge) and
 //! one of its variants; both sides may be the same directories with two variants.
@@ -71,6 +74,9 @@ pub struct PairedRow {
     pub slip_diff_median_mm: Option<f64>,
     /// Of those, the pairs in which B's worst slip is smaller than A's (–).
     pub b_slips_less: u64,
+    /// Runs with a chattering stance (the plant's contact, [`crate::Summary::chattering_stances`];
+    /// a record without a summary does not count).
+    pub chattering: Split,
 }
 
 /// A paired comparison of two campaign sides.
@@ -133,6 +139,7 @@ fn row(slope: &str, case: &str, pairs: &[(&RunResult, &RunResult)]) -> PairedRow
         both_succeeded: diffs.len() as u64,
         b_slips_less: diffs.iter().filter(|d| **d < 0.0).count() as u64,
         slip_diff_median_mm: (!diffs.is_empty()).then(|| median(&mut diffs)),
+        chattering: split(pairs, |r| r.summary.as_ref().is_some_and(|s| s.chattering_stances > 0)),
     }
 }
 
@@ -273,15 +280,15 @@ impl Comparison {
             self.a, self.b, self.total.pairs, self.unpaired_a, self.unpaired_b
         );
         s.push_str(
-            "| slope | case | pairs | success A / B | only A / only B | p | within 1 cm A / B | only A / only B | p | worst slip B − A, median (mm) | B slips less |\n",
+            "| slope | case | pairs | success A / B | only A / only B | p | within 1 cm A / B | only A / only B | p | worst slip B − A, median (mm) | B slips less | chattering A / B |\n",
         );
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in self.rows.iter().chain(std::iter::once(&self.total)) {
             let slope = if r.slope == "all" { "all".to_string() } else { format!("{}°", r.slope) };
-            let (su, wi) = (&r.success, &r.within_slip_target);
+            let (su, wi, ch) = (&r.success, &r.within_slip_target, &r.chattering);
             let diff = r.slip_diff_median_mm.map_or("–".to_string(), |d| format!("{d:+.1}"));
             s.push_str(&format!(
-                "| {slope} | {} | {} | {} / {} | {} / {} | {} | {} / {} | {} / {} | {} | {diff} | {} of {} |\n",
+                "| {slope} | {} | {} | {} / {} | {} / {} | {} | {} / {} | {} / {} | {} | {diff} | {} of {} | {} / {} |\n",
                 r.case,
                 r.pairs,
                 su.a,
@@ -296,6 +303,8 @@ impl Comparison {
                 p_text(wi.p),
                 r.b_slips_less,
                 r.both_succeeded,
+                ch.a,
+                ch.b,
             ));
         }
         s
@@ -367,6 +376,12 @@ mod tests {
             rec("d", "y", 9, true, 2.0),
         ];
         let b: Vec<RunResult> = b.into_iter().chain((0..6).map(|s| rec("e", "y", s, true, 1.0))).collect();
+        // chattering: A's seed 3 of case c (a failure) and B's seeds 2 and 3; B's unpaired seed 9
+        // of case d does not count
+        let (mut a, mut b) = (a, b);
+        let chatter = |r: &mut RunResult| r.summary.as_mut().unwrap().chattering_stances = 2;
+        chatter(&mut a[3]);
+        [2, 3, 5].into_iter().for_each(|i| chatter(&mut b[i]));
         let order = vec![("45".to_string(), "d".to_string()), ("45".to_string(), "c".to_string())];
         let cmp = pair(&a, &b, &order, ("A".into(), "B".into())).unwrap();
         assert_eq!((cmp.unpaired_a, cmp.unpaired_b), (0, 1));
@@ -380,6 +395,9 @@ mod tests {
         let w = &c.within_slip_target;
         assert_eq!((w.a, w.b, w.only_a, w.only_b), (2, 3, 1, 2));
         assert!((w.p - 1.0).abs() < 1e-12);
+        let ch = &c.chattering;
+        assert_eq!((ch.a, ch.b, ch.only_a, ch.only_b), (1, 2, 0, 1));
+        assert_eq!((cmp.total.chattering.a, cmp.total.chattering.b), (1, 2));
         // both succeeded in seeds 0-2: B − A = +8, −2, −9 mm
         assert_eq!(c.both_succeeded, 3);
         assert_eq!(c.b_slips_less, 2);
@@ -390,7 +408,9 @@ mod tests {
         assert!((cmp.total.success.p - sign_test(0, 7)).abs() < 1e-15);
         let md = cmp.markdown();
         assert!(
-            md.contains("| 45° | c | 4 | 3 / 4 | 0 / 1 | 1.000 | 2 / 3 | 1 / 2 | 1.000 | -2.0 | 2 of 3 |"),
+            md.contains(
+                "| 45° | c | 4 | 3 / 4 | 0 / 1 | 1.000 | 2 / 3 | 1 / 2 | 1.000 | -2.0 | 2 of 3 | 1 / 2 |\n"
+            ),
             "{md}"
         );
         assert!(md.contains("| 45° | e | 6 | 0 / 6 | 0 / 6 | 0.031 |"), "{md}");
