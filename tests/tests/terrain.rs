@@ -198,8 +198,9 @@ fn thrustless_flat_to_20_degrees_with_the_recipe() {
 
 /// Thrusters off, flat → 30° with the thrust-less recipe, told the terrain (`truth`) and the
 /// body reference over the feet's grounds (`[mpc.problem.reference] follow_ground`): 2 m along
-/// the slope, no fall, slip ≤ 1 cm per stance (measured: 6.4 mm; 32.0 mm with the recipe's level
-/// reference, so without the setting this fails). With the estimator the recipe needs the plane
+/// the slope, no fall, slip ≤ 1 cm per stance (measured: 4.6 mm; 32.0 mm with the recipe's level
+/// reference, so without the setting this fails; 6.4 mm with the setting's first version, whose
+/// vertical velocity was `v tan α` and pitch rate zero). With the estimator the recipe needs the plane
 /// kept level sideways instead (the test above; before that it fell at the corner with or
 /// without `follow_ground`, 0.53–0.88 m over seeds 0–3; README, Terrain).
 #[test]

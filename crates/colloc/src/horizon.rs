@@ -172,15 +172,18 @@ impl Horizon {
                 layout::set_leg_q(&mut xr, leg, &q);
             }
             let x = p0.x + v * (self.t[k] - t0);
-            let (z, vz, rot) = if follow {
-                let (z, rate, rot) = self.ground_pose(x, p0.y);
-                (z, v * rate, rot)
+            let (z, vz, rot, pitch_rate) = if follow {
+                let g = self.ground_pose(x, p0.y);
+                let rot = *nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -g.alpha).matrix();
+                (g.z, v * g.dz_dx, rot, v * g.dalpha_dx)
             } else {
-                (rf.height, 0.0, Matrix3::identity())
+                (rf.height, 0.0, Matrix3::identity(), 0.0)
             };
             layout::set_rotation(&mut xr, &rot);
             layout::set_position(&mut xr, &Vector3::new(x, p0.y, z));
             layout::set_velocity(&mut xr, &Vector3::new(v, 0.0, vz));
+            // R_y(−α): ω_b = −α̇ ŷ
+            layout::set_omega(&mut xr, &Vector3::new(0.0, -pitch_rate, 0.0));
             self.xref[k] = xr;
         }
         Ok(())
@@ -188,23 +191,35 @@ impl Horizon {
 
     /// The body reference over the feet's own grounds ([`crate::settings::Reference::follow_ground`])
     /// with the COM at `(x, y)`: the line from the hind hips' ground to the front hips' (each pair's
-    /// mean, a foot's own ground or the plane z = 0 under its hip) gives the pitch `α` and the
+    /// mean, a foot's own ground or the plane z = 0 under its hip, [`ground_height_rate`]) gives the pitch `α = atan s` and the
     /// COM's ground height `z_g` (the line at the COM); the COM `h / cos α` above it, so `h` from
-    /// the line. Returns `(z_g + h / cos α, tan α, R_y(−α))`: the height (m), its rate per metre
-    /// along x (–) and the attitude (nose up for ground that rises ahead).
-    fn ground_pose(&self, x: f64, y: f64) -> (f64, f64, Matrix3<f64>) {
+    /// the line. A foot's own ground is the whole plane through its foothold, also under a hip
+    /// that has not reached that facet yet: a front foot's new facet ahead crouches and pitches
+    /// the reference towards it before the hips get there (measured against keeping such a hip
+    /// on the plane z = 0 until it crosses the edge, told the terrain, thrust-less recipe, seed 0:
+    /// flat → 30° 4.6 against 23.9 mm, flat → 20° 3.0 against 24.7 mm). With the hips' ground
+    /// heights linear in x the rates along x are exact: `s' = (z_f' − z_h') / (x_f − x_h)`,
+    /// `α' = s' / (1 + s²)`, `z' = z_g' + h tan α sec α · α'` (before they were, `v tan α` and no
+    /// pitch rate: 6.4 and 8.1 mm).
+    fn ground_pose(&self, x: f64, y: f64) -> GroundPose {
         let p = &self.model.params;
         let pair = |legs: [usize; 2]| {
             let hx = 0.5 * (p.hip_offset[legs[0]].x + p.hip_offset[legs[1]].x);
-            let z = legs.map(|leg| ground_height(self.foot_ground[leg], x + hx, y + p.hip_offset[leg].y));
-            (hx, 0.5 * (z[0] + z[1]))
+            let g =
+                legs.map(|leg| ground_height_rate(self.foot_ground[leg], x + hx, y + p.hip_offset[leg].y));
+            (hx, 0.5 * (g[0].0 + g[1].0), 0.5 * (g[0].1 + g[1].1))
         };
-        let ((xf, zf), (xh, zh)) = (pair([0, 1]), pair([2, 3]));
-        let slope = (zf - zh) / (xf - xh);
-        let alpha = slope.atan();
-        let z_com = zh - slope * xh;
-        let rot = *nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), -alpha).matrix();
-        (z_com + self.ps.reference.height / alpha.cos(), slope, rot)
+        let ((xf, zf, dzf), (xh, zh, dzh)) = (pair([0, 1]), pair([2, 3]));
+        let (slope, dslope) = ((zf - zh) / (xf - xh), (dzf - dzh) / (xf - xh));
+        let (alpha, dalpha_dx) = (slope.atan(), dslope / (1.0 + slope * slope));
+        let (z_g, dz_g) = (zh - slope * xh, dzh - dslope * xh);
+        let h = self.ps.reference.height;
+        GroundPose {
+            z: z_g + h / alpha.cos(),
+            dz_dx: dz_g + h * alpha.tan() / alpha.cos() * dalpha_dx,
+            alpha,
+            dalpha_dx,
+        }
     }
 
     /// Knot times from `t0` (first interval shortened to reach the knot grid), interval steps,
@@ -377,13 +392,31 @@ impl Horizon {
     }
 }
 
-/// Height of a foot's own ground (a point on it and its normal, planning frame) at `(x, y)` (m);
-/// the plane z = 0 without one, or for ground steeper than ≈ 84° against the planning frame.
-fn ground_height(ground: Option<(Vector3<f64>, Vector3<f64>)>, x: f64, y: f64) -> f64 {
+/// The COM reference over the feet's grounds at one COM position ([`Horizon::ground_pose`]).
+struct GroundPose {
+    /// COM height (m, planning frame).
+    z: f64,
+    /// Its rate per metre along x (–).
+    dz_dx: f64,
+    /// Pitch `α` of the hips' ground line, nose up where the ground rises ahead (rad).
+    alpha: f64,
+    /// Its rate per metre along x (rad/m).
+    dalpha_dx: f64,
+}
+
+/// Height of a foot's own ground (a point on it and its normal, planning frame) at `(x, y)` (m)
+/// and its rate along x (–); the plane z = 0 without one, or for ground steeper than ≈ 84°
+/// against the planning frame.
+fn ground_height_rate(ground: Option<(Vector3<f64>, Vector3<f64>)>, x: f64, y: f64) -> (f64, f64) {
     match ground {
-        Some((q, n)) if n.z > 0.1 => q.z - (n.x * (x - q.x) + n.y * (y - q.y)) / n.z,
-        _ => 0.0,
+        Some((q, n)) if n.z > 0.1 => (q.z - (n.x * (x - q.x) + n.y * (y - q.y)) / n.z, -n.x / n.z),
+        _ => (0.0, 0.0),
     }
+}
+
+/// Height of a foot's own ground at `(x, y)` (m, [`ground_height_rate`]).
+fn ground_height(ground: Option<(Vector3<f64>, Vector3<f64>)>, x: f64, y: f64) -> f64 {
+    ground_height_rate(ground, x, y).0
 }
 
 #[cfg(test)]
@@ -410,8 +443,10 @@ mod tests {
     }
 
     /// `follow_ground`: the body reference rises and pitches with the ground under the front
-    /// hips (exactly the line from the hind hips' ground to the front hips'), and without a
-    /// foot's own ground it is the plain reference, bit for bit.
+    /// hips (exactly the line from the hind hips' ground to the front hips', the front feet's
+    /// ramp extended back under hips not yet over it), its vertical velocity and pitch rate are
+    /// those of that pose along the reference's motion (against central differences), and
+    /// without a foot's own ground it is the plain reference, bit for bit.
     #[test]
     fn the_reference_follows_the_feet_grounds() {
         use hrom::{layout, State};
@@ -433,9 +468,10 @@ mod tests {
         plain.set(0.0, &x0).unwrap();
         hz.set(0.0, &x0).unwrap();
         assert_eq!(hz.xref, plain.xref);
-        // front feet on a 30° ramp rising from x = 0.1 m
-        let a = 30f64.to_radians();
-        let ramp = Some((Vector3::new(0.1, 0.0, 0.0), Vector3::new(-a.sin(), 0.0, a.cos())));
+        // front feet on a 30° ramp rising from x = 0.2 m, ahead of the front hips at the start
+        let (a, x_ramp) = (30f64.to_radians(), 0.2);
+        let ramp =
+            Some((Vector3::new(x_ramp + 0.1, 0.0, 0.1 * a.tan()), Vector3::new(-a.sin(), 0.0, a.cos())));
         for h in [&mut hz, &mut plain] {
             h.foot_ground = [ramp, ramp, None, None];
             h.set(0.0, &x0).unwrap();
@@ -444,23 +480,31 @@ mod tests {
         let xh = 0.5 * (p.hip_offset[2].x + p.hip_offset[3].x);
         for k in 0..hz.n {
             let (r, c) = (&hz.xref[k], layout::position(&hz.xref[k]));
-            let zf = (c.x + xf - 0.1) * a.tan();
+            let zf = (c.x + xf - x_ramp) * a.tan();
             let slope = zf / (xf - xh);
             let alpha = slope.atan();
             assert!((c.z - (-slope * xh + h / alpha.cos())).abs() < 1e-12, "knot {k}: {c}");
-            // nose up by α, rising at v tan α
+            // pitched by α (nose up where the line rises ahead)
             let x_axis = layout::rotation(r).column(0).into_owned();
             assert!((x_axis - Vector3::new(alpha.cos(), 0.0, alpha.sin())).norm() < 1e-12);
-            let v = layout::velocity(r);
-            assert!((v.z - v.x * slope).abs() < 1e-12 && v.x > 0.0);
+            // rates: the pose's central differences along x times the speed
+            let (v, w) = (layout::velocity(r), layout::omega(r));
+            let d = 1e-5;
+            let (ahead, behind) = (hz.ground_pose(c.x + d, c.y), hz.ground_pose(c.x - d, c.y));
+            let dz = (ahead.z - behind.z) / (2.0 * d);
+            let da = (ahead.alpha - behind.alpha) / (2.0 * d);
+            assert!(v.x > 0.0 && dz > 0.1 && da > 0.1, "knot {k}: dz/dx {dz}, dα/dx {da}");
+            assert!((v.z - v.x * dz).abs() < 1e-8, "knot {k}: {} against {}", v.z, v.x * dz);
+            assert!((w - Vector3::new(0.0, -v.x * da, 0.0)).norm() < 1e-8, "knot {k}: ω {w}");
             // follow off: level, h above the plane
             let cp = layout::position(&plain.xref[k]);
             assert_eq!((cp.x, cp.z), (c.x, h));
             assert_eq!(layout::rotation(&plain.xref[k]), nalgebra::Matrix3::identity());
         }
-        // the ramp reaches the front hips within the horizon: the reference rises and pitches up
-        let last = layout::position(&hz.xref[hz.n - 1]);
-        assert!(last.z > h + 0.01, "{last}");
+        // at the start the ramp's extension back under the front hips lowers the reference
+        // (nose down); the hips reach the ramp within the horizon: it rises and pitches up
+        let (first, last) = (layout::position(&hz.xref[0]), layout::position(&hz.xref[hz.n - 1]));
+        assert!(first.z < h - 0.005 && last.z > h + 0.005, "{first} … {last}");
     }
 
     /// The cause of the thrust-less trot's falls, and its cure: with GRF linear between knots,

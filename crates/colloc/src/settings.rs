@@ -73,16 +73,19 @@ pub struct Reference {
     /// the feet with lever `h`, and the hind feet and joints carry the difference; thrust takes it
     /// in the paper. The posture reference (φ, r) leans with the feet. Default 0.
     pub lean: f64,
-    /// Body reference over the feet's own grounds (m, rad; a terrain of several facets): while a
+    /// Body reference over the feet's own grounds (a terrain of several facets): while a
     /// foot has a ground other than the planning plane, the COM reference is `height` above the
     /// line from the hind hips' ground to the front hips' and pitched along it (nose up where
     /// the ground rises ahead), instead of `height` above the plane and level with it; without
-    /// such a ground it is the plain reference, bit for bit. Default false. Measured (README,
+    /// such a ground it is the plain reference, bit for bit; its vertical velocity and pitch
+    /// rate are the pose's along the reference's motion. Default false. Measured (README,
     /// Terrain): told the terrain (`truth`) the thrust-less recipe climbs flat → 30° and
-    /// flat → 20° within 1 cm (6.4 and 8.1 mm against 32.0 and 27.8 mm); with the estimator's
+    /// flat → 20° within 1 cm (4.6 and 3.0 mm against 32.0 and 27.8 mm); with the estimator's
     /// foothold map it slips more at concave edges (the defaults with it, six profiles × seeds
-    /// 0–7: 21 of 48 runs within 1 cm against 36) and did not save the thrust-less recipe (which
-    /// needed the plane kept level sideways, `estimation.plane.level_sideways`).
+    /// 0–7: 21 of 48 runs within 1 cm against 36, two falls against none) and adds nothing to
+    /// the thrust-less recipe (which needed the plane kept level sideways,
+    /// `estimation.plane.level_sideways`: with both, flat → 30° 60.5–70.7 mm on the slope over
+    /// seeds 0–3, against 60.1–64.3 with the plane alone).
     pub follow_ground: bool,
 }
 
