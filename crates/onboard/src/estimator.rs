@@ -461,9 +461,10 @@ impl Estimator {
         let n_old = *run.plane.normal();
         run.plane.refit(&(axes * run.kf.position()));
         if self.settings.plane.level_sideways {
-            // the horizontal normal of the walking direction's vertical plane
+            // the horizontal normal of the walking direction's vertical plane; none while the
+            // heading is within ≈ 6° of plumb (a wall's "up": no vertical plane to keep)
             let side = g_o.cross(&run.heading);
-            if side.norm() > 1e-6 {
+            if side.norm() > 0.1 * self.params.gravity {
                 run.plane.level_along(&side.normalize());
             }
         }

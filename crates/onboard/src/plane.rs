@@ -193,14 +193,15 @@ impl GroundPlane {
 
     /// Removes the normal's component along `side` (a unit vector, O frame: the horizontal normal
     /// of the vertical plane the normal is kept in), keeping the plane through the footholds'
-    /// centroid ([`PlaneSettings::level_sideways`]). A normal along `side` itself is kept.
+    /// centroid ([`PlaneSettings::level_sideways`]; without footholds, through the plane's point
+    /// nearest O's origin). A normal within ≈ 84° of `side` (a side slope that steep: less than a
+    /// tenth of it left in that vertical plane) is kept as it is.
     pub fn level_along(&mut self, side: &Vector3<f64>) {
         let n = self.n - side * side.dot(&self.n);
-        if n.norm() > 1e-9 {
+        if n.norm() > 0.1 {
+            let point = if self.w > 1e-9 { self.s1 / self.w } else { self.n * self.d };
             self.n = n.normalize();
-            if self.w > 1e-9 {
-                self.d = self.n.dot(&(self.s1 / self.w));
-            }
+            self.d = self.n.dot(&point);
         }
     }
 
@@ -244,6 +245,18 @@ mod tests {
         assert!(n.y.abs() < 1e-15 && (n.norm() - 1.0).abs() < 1e-12 && n.z > 0.99, "{n}");
         let centroid = feet.iter().sum::<Vector3<f64>>() / 4.0;
         assert!((n.dot(&centroid) - g.offset()).abs() < 1e-12);
+        // a normal nearly along `side` (a side slope over 84°) is kept
+        let before = (*g.normal(), g.offset());
+        let side = (Vector3::new(0.0, 0.05, 1.0)).normalize();
+        g.level_along(&side);
+        assert_eq!((*g.normal(), g.offset()), before);
+        // without footholds the plane turns about its point nearest the origin (−0.3 m below it)
+        let mut empty = GroundPlane::new(PlaneSettings::default(), &Vector3::new(0.0, 0.0, -0.3));
+        empty.n = Vector3::new(0.0, 0.6, 0.8);
+        empty.d = -0.3;
+        empty.level_along(&Vector3::y());
+        assert_eq!(*empty.normal(), Vector3::z());
+        assert!((empty.offset() - 0.8 * -0.3).abs() < 1e-15, "{}", empty.offset());
     }
 
     /// Four footholds on a 45° plane after the prior has decayed: the plane exactly.

@@ -376,12 +376,15 @@ mod tests {
         assert_eq!(all.len(), 2);
     }
 
-    /// A contact that drops out for fewer steps than the release keeps its stance and counts
+    /// A contact that drops out for fewer steps than the release (3) keeps its stance and counts
     /// each return: leg 0 chatters (off every other step, 5 times), leg 1 lifts off once for
-    /// the release and lands again (a new stance, no dropout), leg 2 stands throughout.
+    /// the release and lands again (a new stance, no dropout), leg 2 stands throughout, leg 3
+    /// is off for two steps, the longest gap that still counts.
     #[test]
     fn dropouts_count_the_contact_returns_within_a_stance() {
-        let contact = |k: usize| [!(3..=11).contains(&k) || k % 2 == 0, !(5..=7).contains(&k), true, false];
+        let contact = |k: usize| {
+            [!(3..=11).contains(&k) || k % 2 == 0, !(5..=7).contains(&k), true, !(6..=7).contains(&k)]
+        };
         let mt = steps(3, 16, contact, |_| [true; N_LEGS]);
         let of = |leg: usize| -> Vec<u32> {
             let mut v: Vec<_> = mt.stances.iter().filter(|s| s.leg == leg).collect();
@@ -391,7 +394,7 @@ mod tests {
         assert_eq!(of(0), vec![5]);
         assert_eq!(of(1), vec![0, 0]);
         assert_eq!(of(2), vec![0]);
-        assert!(of(3).is_empty());
+        assert_eq!(of(3), vec![1]);
     }
 
     /// A flag that rises while an open stance's foot is briefly off the ground (fewer steps than

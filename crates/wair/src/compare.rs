@@ -75,7 +75,8 @@ pub struct PairedRow {
     /// Of those, the pairs in which B's worst slip is smaller than A's (–).
     pub b_slips_less: u64,
     /// Runs with a chattering stance (the plant's contact, [`crate::Summary::chattering_stances`];
-    /// a record without a summary does not count).
+    /// a record without a summary does not count, nor does one written by a build before the
+    /// count — it reads 0, as in the campaign table).
     pub chattering: Split,
 }
 

@@ -137,9 +137,11 @@ pub struct Summary {
     pub chattering_stances: u64,
 }
 
-/// Dropouts from which a stance counts as chattering (–): a foot settling drops out a few
-/// times at most; measured in the thrust-less recipe's stances on a 30° ramp, 8 and 52 in two
-/// stances of one foot chattering, at most 3 per quarter second in the truth mode's same run.
+/// Dropouts from which a stance counts as chattering (–), per stance whatever its length (a
+/// count, not a rate: a long stance — the start-up stand, a slow gait — that settles a few
+/// times more may count too): a foot settling drops out a few times at most; measured in the
+/// thrust-less recipe's stances on a 30° ramp, 8 and 52 in two stances of one foot chattering,
+/// at most 3 per quarter second in the truth mode's same run.
 pub const CHATTERING_DROPOUTS: u32 = 5;
 
 /// What the run did on one terrain segment.
