@@ -117,6 +117,15 @@ fn told_the_terrain_the_truth_mode_climbs_flat_to_45() {
     climbs_two_segments(sc, [[0.0, 0.6], [45.0, 3.0]], "flat-45-truth");
 }
 
+/// flat → 45° with the defaults (seed 0): 2 m along the slope within 1 cm of slip per stance,
+/// the slope found (measured: 8.6 mm, close to the bound). Not every seed: over seeds 0–31
+/// within 1 cm in 16, every run completing (README, Terrain); the steep recipe below does better
+/// there.
+#[test]
+fn flat_to_45_degrees() {
+    flat_then(Scenario::default(), 45.0, "flat-45");
+}
+
 fn steep_recipe() -> Scenario {
     Scenario::from_toml(include_str!("../../configs/terrain-steep.toml")).unwrap()
 }
