@@ -298,6 +298,16 @@ fn compare_the_two_variants(root: &Path, whole: &Path, shards: &[PathBuf]) {
     let b: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(as_written.with_extension("json")).unwrap()).unwrap();
     assert_eq!(a["rows"], b["rows"], "the same records pair the same way");
+    // taken as written, a record of a same-named case that walked another terrain (another
+    // spec's case) is refused, naming the case and seed
+    let path = other.join("runs/45deg-nominal-on-s001.json");
+    let mut rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    rec["summary"]["terrain"] = serde_json::json!([[0.0, 0.6], [45.0, 3.0]]);
+    std::fs::write(&path, rec.to_string()).unwrap();
+    let o = compare_cmd(&[whole], Some("off"), &[&other], Some("on")).arg("--as-recorded").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("case \"nominal\" at 45°, seed 1") && err.contains("do not pair"), "{err}");
     // errors: two variants and none chosen, a variant that is not there, not a campaign
     for (cmd, want) in [
         (

@@ -170,7 +170,9 @@ fn keyed<'r>(name: &str, runs: &'r [RunResult]) -> Result<BTreeMap<Key, &'r RunR
 
 /// Pairs the runs of `a` and `b` (each one variant's records) by slope, case and seed; rows in
 /// the order of `order` (slope, case), then any case A has that `order` lacks; `labels` name A
-/// and B in the output. Errors: two runs of one side with the same slope, case and seed.
+/// and B in the output. Errors: two runs of one side with the same slope, case and seed; a pair
+/// whose runs walked different terrains (the same-named case of two different specs: not the
+/// same experiment).
 pub fn pair(
     a: &[RunResult],
     b: &[RunResult],
@@ -183,7 +185,18 @@ pub fn pair(
     let mut unpaired_a = 0;
     for r in a {
         match bs.get(&key(r)) {
-            Some(p) => by_case.entry((r.cell.slope.clone(), r.cell.case.clone())).or_default().push((r, p)),
+            Some(p) => {
+                if let (Some(sa), Some(sb)) = (&r.summary, &p.summary) {
+                    if sa.terrain != sb.terrain {
+                        return Err(cfg(format!(
+                            "campaign compare: case \"{}\" at {}°, seed {}: side A's run ({}) walked the terrain \
+                             {:?}, side B's ({}) {:?} — same-named cases of different specs do not pair",
+                            r.cell.case, r.cell.slope, r.seed, r.id, sa.terrain, p.id, sb.terrain
+                        )));
+                    }
+                }
+                by_case.entry((r.cell.slope.clone(), r.cell.case.clone())).or_default().push((r, p))
+            }
             None => unpaired_a += 1,
         }
     }
@@ -422,5 +435,10 @@ mod tests {
             [rec("c", "x", 0, true, 4.0), RunResult { id: "other".into(), ..rec("c", "x", 0, true, 4.0) }];
         let e = pair(&twice, &b, &order, ("A".into(), "B".into())).unwrap_err().to_string();
         assert!(e.contains("side A has two runs") && e.contains("other"), "{e}");
+        // a pair whose runs walked different terrains (another spec's case of that name) is refused
+        let mut other_spec = b.clone();
+        other_spec[1].summary.as_mut().unwrap().terrain = vec![[0.0, 0.6], [30.0, 3.0]];
+        let e = pair(&a, &other_spec, &order, ("A".into(), "B".into())).unwrap_err().to_string();
+        assert!(e.contains("case \"c\" at 45°, seed 1") && e.contains("[30.0, 3.0]"), "{e}");
     }
 }
