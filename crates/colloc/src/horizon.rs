@@ -190,14 +190,15 @@ impl Horizon {
     }
 
     /// The body reference over the feet's own grounds ([`crate::settings::Reference::follow_ground`])
-    /// with the COM at `(x, y)`: the line from the hind hips' ground to the front hips' (each pair's
-    /// mean, a foot's own ground or the plane z = 0 under its hip, [`ground_height_rate`]) gives the pitch `α = atan s` and the
-    /// COM's ground height `z_g` (the line at the COM); the COM `h / cos α` above it, so `h` from
-    /// the line. A foot's own ground is the whole plane through its foothold, also under a hip
-    /// that has not reached that facet yet: a front foot's new facet ahead crouches and pitches
-    /// the reference towards it before the hips get there (measured against keeping such a hip
-    /// on the plane z = 0 until it crosses the edge, told the terrain, thrust-less recipe, seed 0:
-    /// flat → 30° 4.6 against 23.9 mm, flat → 20° 3.0 against 24.7 mm). With the hips' ground
+    /// with the COM at `(x, y)`: the line from the hind hips' ground to the front hips' (each
+    /// pair's mean, a foot's own ground or the plane z = 0 under its hip, [`ground_height_rate`])
+    /// gives the pitch `α = atan s` and the COM's ground height `z_g` (the line at the COM); the
+    /// COM `h / cos α` above it, so `h` from the line. A foot's own ground is the whole plane
+    /// through its foothold, also under a hip that has not reached that facet yet: a front foot
+    /// on a ramp ahead of its hip lowers the front of the reference (nose down, the ramp's
+    /// extension under the hip) until the hips get there — measured better than keeping such a
+    /// hip on the plane z = 0 until it crosses the edge (told the terrain, thrust-less recipe,
+    /// seed 0: flat → 30° 4.6 against 23.9 mm, flat → 20° 3.0 against 24.7 mm). With the hips' ground
     /// heights linear in x the rates along x are exact: `s' = (z_f' − z_h') / (x_f − x_h)`,
     /// `α' = s' / (1 + s²)`, `z' = z_g' + h tan α sec α · α'` (before they were, `v tan α` and no
     /// pitch rate: 6.4 and 8.1 mm).
