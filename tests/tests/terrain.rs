@@ -195,6 +195,21 @@ fn thrustless_flat_to_30_degrees_with_the_recipe() {
     assert_eq!(s.thrust_share, 0.0);
 }
 
+/// The cause of the roll-over the level plane cures, cured at its root instead: the thrust-less
+/// recipe without `level_sideways` but with the MPC planning with the estimate's full gravity in
+/// Ŝ (`[mpc.problem] lateral_gravity`, the lateral part of a plane tilted sideways across the
+/// corner) climbs flat → 30° too: 2 m along the slope without a fall, the flat within 1 cm
+/// (measured: 2.7 mm on the flat, 59.3 mm on the slope, the recipe's drag; seeds 0–3 all climb,
+/// 59.3–60.6 mm; with neither setting it fell at 0.80 m at this seed, in every seed of 0–3).
+#[test]
+fn thrustless_flat_to_30_degrees_planning_with_the_lateral_gravity() {
+    let mut sc = thrustless_recipe();
+    sc.estimation.plane.level_sideways = false;
+    sc.mpc.problem.lateral_gravity = true;
+    let s = climbs_two_segments(sc, [[0.0, 0.6], [30.0, 3.0]], "thrustless-30-lateral-gravity");
+    assert!(s.segments[0].max_slip_mm <= 10.0, "flat: {} mm", s.segments[0].max_slip_mm);
+}
+
 /// Thrusters off, flat → 20° with the thrust-less recipe and the estimator: 2 m along the slope
 /// within 1 cm of slip per stance (measured: 4.0 mm; seeds 0–3 2.6–5.7 mm; 57.6 mm before the
 /// plane was kept level sideways, and two seeds of four then ran out of time).

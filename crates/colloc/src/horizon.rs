@@ -109,6 +109,15 @@ impl Horizon {
         Ok(())
     }
 
+    /// Moves the horizon into a planning frame whose gravity is `g_s` (m/s², the full vector:
+    /// [`Model::with_gravity`]); the same vector twice is a no-op; an error keeps the old model.
+    pub(crate) fn set_gravity(&mut self, g_s: &Vector3<f64>) -> Result<(), CollocError> {
+        if g_s.map(f64::to_bits) != self.model.gravity_s().map(f64::to_bits) {
+            self.model = Model::with_gravity(self.model.params, *g_s)?;
+        }
+        Ok(())
+    }
+
     /// Sets knot times from `t0` (first interval shortened to reach the knot grid), the schedule
     /// data (force flags, foot targets) and the reference, for initial state `x0`.
     pub(crate) fn set(&mut self, t0: f64, x0: &State) -> Result<(), CollocError> {

@@ -81,6 +81,15 @@ impl Mpc {
         self.scp.hz.set_slope(slope_rad)
     }
 
+    /// Plans in a frame whose gravity is `g_s` (m/s², the planning frame's: the estimate's
+    /// gravity in Ŝ, lateral part included — [`crate::settings::ProblemSettings::lateral_gravity`])
+    /// from the next tick on; its slope angle θ = atan2(−g_x, −g_z) sets the slope-dependent
+    /// references as [`Mpc::set_slope`] does. Values only. Errors (and keeps the old gravity) for
+    /// a non-finite vector or one whose magnitude is not within [0.5, 1.5] g.
+    pub fn set_gravity(&mut self, g_s: &nalgebra::Vector3<f64>) -> Result<(), CollocError> {
+        self.scp.hz.set_gravity(g_s)
+    }
+
     /// The ground normal under each foot in the planning frame (unit vectors, legs FR, FL, HR,
     /// HL) — the axes of the feet's friction cones from the next tick on when
     /// `ProblemSettings::local_cones` is on (ignored otherwise). Values only. Errors, keeping the

@@ -270,6 +270,14 @@ pub struct ProblemSettings {
     /// factorisation's round-off). For footholds on two facets (a flat approach meeting a slope).
     /// Default false.
     pub local_cones: bool,
+    /// Plan with the full gravity vector of the estimated planning frame Ŝ
+    /// ([`crate::Mpc::set_gravity`]: the closed loop passes the estimate's when this is on)
+    /// instead of the paper's `g_S(θ̂) = g (−sin θ̂, 0, −cos θ̂)` from the slope angle alone: a
+    /// plane tilted sideways against gravity — footholds on two facets across a transition, a
+    /// side slope — then has its lateral part `g_y` in the dynamics. Default false. Measured
+    /// (README, Terrain): the thrust-less recipe without the plane kept level sideways falls at
+    /// flat → 30° in every seed of 0–3 without it and climbs 2.6 m in each with it.
+    pub lateral_gravity: bool,
     /// The friction cones' margin across a convex edge, `s ∈ (0, 1]` (–): with `local_cones`,
     /// while a front foot's ground normal ([`crate::Mpc::set_foot_normals`]) is more than
     /// `transition_angle_deg` from a hind foot's and turned forward of it (the ground falls away
@@ -297,6 +305,7 @@ impl Default for ProblemSettings {
             weights: Weights::default(),
             formulation: Formulation::Full,
             local_cones: false,
+            lateral_gravity: false,
             transition_mu_scale: 1.0,
             transition_angle_deg: 10.0,
         }

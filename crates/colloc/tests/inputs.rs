@@ -249,3 +249,30 @@ fn crawl_plan_converges() {
     assert_eq!(plan.report.status, ScpStatus::Converged, "{:?}", plan.report);
     assert!(plan.report.max_cone_use <= 1.0 + 1e-6);
 }
+
+/// `Mpc::set_gravity`: the slope's own gravity `g_S(θ)` plans exactly as `set_slope(θ)`; a
+/// lateral part changes the plan; a non-finite vector or one far from g is an error naming it and
+/// keeps the old gravity (the next plan is the same as without the call).
+#[test]
+fn gravity_vector_of_the_planning_frame() {
+    let th = 45f64.to_radians();
+    let g = Params::husky().gravity;
+    let tick = |mpc: &mut Mpc| digest(&[mpc.tick(0.3, &x0()).unwrap()]);
+    let plain = tick(&mut mpc());
+    let mut m = mpc();
+    m.set_gravity(&hrom::gravity_in_slope_frame(g, th)).unwrap();
+    assert_eq!(tick(&mut m), plain, "g_S(θ) planned differently from the slope θ");
+    let roll = 3f64.to_radians();
+    let mut m = mpc();
+    m.set_gravity(&(Vector3::new(-th.sin() * roll.cos(), roll.sin(), -th.cos() * roll.cos()) * g)).unwrap();
+    assert_ne!(tick(&mut m), plain, "the lateral part was ignored");
+    for (bad, name) in [
+        (Vector3::new(f64::NAN, 0.0, -g), "gravity"),
+        (Vector3::new(0.0, 0.0, -0.2 * g), "gravity magnitude"),
+    ] {
+        let mut m = mpc();
+        let e = m.set_gravity(&bad).expect_err("must fail").to_string();
+        assert!(e.contains(name), "{bad}: {e}");
+        assert_eq!(tick(&mut m), plain, "{bad} changed the plan");
+    }
+}

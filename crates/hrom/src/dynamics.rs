@@ -47,6 +47,20 @@ impl Model {
         })
     }
 
+    /// A validated model in a planning frame S whose gravity is `g_s` (m/s², S frame) — the
+    /// full vector, so also a planning plane tilted sideways against gravity (a lateral part
+    /// `g_y`), which [`Model::new`]'s `g_S(θ)` lacks. The slope angle is θ = atan2(−g_x, −g_z)
+    /// (the tilt along x, for the slope-dependent references). Errors: a non-finite entry, or a
+    /// magnitude outside [0.5, 1.5] of `params.gravity` (not a gravity estimate).
+    pub fn with_gravity(params: Params, g_s: Vector3<f64>) -> Result<Self, HromError> {
+        check_all_finite("gravity", g_s.as_slice())?;
+        let g = params.gravity;
+        check_range("gravity magnitude", g_s.norm(), 0.5 * g, 1.5 * g)?;
+        let mut m = Self::new(params, libm::atan2(-g_s.x, -g_s.z))?;
+        m.g_s = g_s;
+        Ok(m)
+    }
+
     /// Slope angle θ (rad).
     pub fn slope(&self) -> f64 {
         self.slope
@@ -247,6 +261,34 @@ mod tests {
         assert!(xd.fixed_rows::<3>(OMEGA).norm() < 1e-12);
         let fz: f64 = f.iter().map(|v| v.z).sum();
         assert!((fz - p.mass * 9.81).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_lateral_gravity_accelerates_the_com_sideways() {
+        let p = Params::husky();
+        let x = standing_state(&Vector3::new(0.0, 0.0, p.nominal_leg_length), p.nominal_height());
+        let u = Input::zeros();
+        let th = 0.4_f64;
+        // the slope's own gravity: the model of `new`, bit for bit
+        let f = |m: &Model| {
+            let mut xdot = State::zeros();
+            m.f(&x, &u, &mut xdot);
+            xdot
+        };
+        let a = Model::new(p, th).unwrap();
+        let b = Model::with_gravity(p, gravity_in_slope_frame(p.gravity, th)).unwrap();
+        assert_eq!(f(&a), f(&b));
+        assert!((a.slope() - b.slope()).abs() < 1e-15);
+        // tilted 5° sideways: the COM falls sideways at g_y, the slope angle along x unchanged
+        let roll = 5f64.to_radians();
+        let g = Vector3::new(-th.sin() * roll.cos(), roll.sin(), -th.cos() * roll.cos()) * p.gravity;
+        let c = Model::with_gravity(p, g).unwrap();
+        let dv = layout::velocity(&f(&c)) - layout::velocity(&f(&a));
+        assert!((dv - (g - a.gravity_s())).norm() < 1e-12, "{dv}");
+        assert!((c.slope() - th).abs() < 1e-12);
+        for bad in [Vector3::new(f64::NAN, 0.0, -9.81), Vector3::new(0.0, 0.0, -1.0)] {
+            assert!(Model::with_gravity(p, bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

@@ -48,7 +48,8 @@ pub struct PlaneSettings {
     /// against gravity). For profiles extruded sideways — the terrains wair walks — where a
     /// plane fitted through footholds that stand on two facets (a front foot on the new slope,
     /// the other on the old one) tilts sideways, and Ŝ with it: the MPC's reference is level in
-    /// Ŝ and its gravity `g_S(θ̂)` has no lateral part, so a tilted Ŝ rolls the body. Default
+    /// Ŝ and its gravity `g_S(θ̂)` has no lateral part, so a tilted Ŝ rolls the body (planning
+    /// with the full gravity instead, `[mpc.problem] lateral_gravity`, cures it too). Default
     /// false (a genuine side slope would be levelled away). Measured (README, Terrain): the
     /// thrust-less recipe falls at flat → 30° in every seed without it (0.53–0.88 m, seeds 0–3)
     /// and climbs 2.6 m in every seed with it.

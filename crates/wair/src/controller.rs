@@ -70,7 +70,7 @@ impl TruthController {
         };
         let mut x = State::zeros();
         plant.truth_estimate(&self.m, self.facet, &mut x)?;
-        Ok(MpcInput { x, slope, normals, grounds, mu: None, thrust_max: None })
+        Ok(MpcInput { x, slope, gravity: None, normals, grounds, mu: None, thrust_max: None })
     }
 }
 

@@ -19,6 +19,9 @@ pub struct MpcInput {
     pub x: State,
     /// Slope of the planning frame (rad); `None`: the planner keeps its own.
     pub slope: Option<f64>,
+    /// Gravity in the planning frame (m/s², the full vector); taken instead of `slope` when the
+    /// MPC plans with it (`[mpc.problem] lateral_gravity`); `None`: `slope` alone.
+    pub gravity: Option<nalgebra::Vector3<f64>>,
     /// Ground normal under each foot; `None`: keep the last (z at first).
     pub normals: Option<[nalgebra::Vector3<f64>; hrom::N_LEGS]>,
     /// Each foot's own ground (point, normal) where it is not the plane; `None`: keep the last.
@@ -36,6 +39,7 @@ impl MpcInput {
         Self {
             x: e.x,
             slope: Some(e.slope),
+            gravity: Some(e.gravity),
             normals: Some(e.foot_normals),
             grounds: Some(e.foot_grounds),
             mu: None,
@@ -96,8 +100,10 @@ impl DelayedMpc {
         let worker = std::thread::spawn(move || {
             for job in rx {
                 let result = (|| {
-                    if let Some(s) = job.input.slope {
-                        mpc.set_slope(s)?;
+                    match (job.input.gravity, job.input.slope) {
+                        (Some(g), _) if mpc.settings().problem.lateral_gravity => mpc.set_gravity(&g)?,
+                        (_, Some(s)) => mpc.set_slope(s)?,
+                        _ => {}
                     }
                     if let Some(n) = &job.input.normals {
                         mpc.set_foot_normals(n)?;
